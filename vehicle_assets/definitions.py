@@ -15,7 +15,12 @@ from vehicle_assets.orchestration.assets import (
 )
 from vehicle_assets.orchestration.concurrency import max_concurrent_steps
 from vehicle_assets.orchestration.io_managers import AssetStorage
-from vehicle_assets.orchestration.resources import MLflowTracking, ScaleResource
+from vehicle_assets.orchestration.resources import (
+    MLflowTracking,
+    ScaleResource,
+    TrainingResource,
+    default_training_profile_name,
+)
 from vehicle_assets.orchestration.scale import default_profile_name
 
 defs = Definitions(
@@ -34,6 +39,7 @@ defs = Definitions(
     resources={
         "io_manager": AssetStorage(),
         "scale": ScaleResource(profile_name=default_profile_name()),
+        "training": TrainingResource(profile_name=default_training_profile_name()),
         "mlflow": MLflowTracking(),
     },
     executor=multiprocess_executor.configured({"max_concurrent": max_concurrent_steps()}),

@@ -6,10 +6,17 @@ import numpy as np
 import pandas as pd
 
 from vehicle_assets.design_space import METAMODEL_INPUTS
-from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES
+from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, SLOPE_INPUTS
 
 TARGET = "target"
 SPLIT = "split"
+SLOPE_PREFIX = f"d{TARGET}_d"
+"""Training-set columns of the target's slopes: `dtarget_d<input>` = d target / d input."""
+
+
+def slope_column(input_name: str) -> str:
+    """The training-set column of the target's slope with respect to `input_name`."""
+    return f"{SLOPE_PREFIX}{input_name}"
 
 
 class TrainingSetError(ValueError):
@@ -31,10 +38,14 @@ def split_counts(valid_cases: int, train: int, validation: int) -> tuple[int, in
 
 
 def build_training_set(output: str, run: pd.DataFrame, train: int, validation: int) -> pd.DataFrame:
-    """Inputs, target and split of one output, from the valid cases of its run, in case order."""
+    """Inputs, target and split of one output, from the valid cases of its run, in case order;
+    with the target's slopes (`slope_column`) with respect to the inputs SLOPE_INPUTS names for
+    the output, from the run's derivative columns (`d<column>_d<input>`)."""
     source = OUTPUT_SOURCES[output]
     inputs = METAMODEL_INPUTS[output]
-    missing = [c for c in [*inputs, source.column, "valid"] if c not in run]
+    slope_sources = {name: f"d{source.column}_d{name}" for name in SLOPE_INPUTS.get(output, ())}
+    needed = [*inputs, source.column, "valid", *slope_sources.values()]
+    missing = [c for c in needed if c not in run]
     if missing:
         raise TrainingSetError(f"run {source.run} lacks columns {missing} needed for {output}")
     usable = run["valid"].astype(bool) & np.isfinite(run[source.column].to_numpy(dtype=float))
@@ -42,6 +53,8 @@ def build_training_set(output: str, run: pd.DataFrame, train: int, validation: i
     n_train, n_validation = split_counts(len(cases), train, validation)
     frame = cases[[*inputs]].astype(float).reset_index(drop=True)
     frame[TARGET] = cases[source.column].to_numpy(dtype=float)
+    for name, column in slope_sources.items():
+        frame[slope_column(name)] = cases[column].to_numpy(dtype=float)
     frame["case_id"] = cases["case_id"].to_numpy() if "case_id" in cases else np.arange(len(cases))
     frame[SPLIT] = "unused"
     frame.loc[: n_train - 1, SPLIT] = "train"
@@ -51,7 +64,26 @@ def build_training_set(output: str, run: pd.DataFrame, train: int, validation: i
 
 def input_names(training_set: pd.DataFrame) -> list[str]:
     """The input columns of a training set, in its column order."""
-    return [c for c in training_set.columns if c not in (TARGET, SPLIT, "case_id")]
+    return [
+        c
+        for c in training_set.columns
+        if c not in (TARGET, SPLIT, "case_id") and not c.startswith(SLOPE_PREFIX)
+    ]
+
+
+def slope_names(training_set: pd.DataFrame) -> list[str]:
+    """The inputs whose target slopes the training set holds, in its column order."""
+    return [c[len(SLOPE_PREFIX) :] for c in training_set.columns if c.startswith(SLOPE_PREFIX)]
+
+
+def slope_arrays(training_set: pd.DataFrame, split: str) -> tuple[list[int], np.ndarray]:
+    """(input column indices, slopes (n, m)) of one split: the slopes' positions among the
+    inputs and their values, for trainers.SlopeTargets."""
+    inputs = input_names(training_set)
+    names = slope_names(training_set)
+    part = training_set[training_set[SPLIT] == split]
+    values = part[[slope_column(n) for n in names]].to_numpy(dtype=float)
+    return [inputs.index(n) for n in names], values
 
 
 def arrays(training_set: pd.DataFrame, split: str) -> tuple[np.ndarray, np.ndarray, list[str]]:

@@ -325,6 +325,110 @@ class BatchedNetwork:
         grad = torch.cat([gW1.flatten(1), gb1, gW2, g.sum(dim=1, keepdim=True)], dim=1)
         return mse, grad
 
+    def scaled_slopes(self, slopes: np.ndarray, columns: Sequence[int]) -> torch.Tensor:
+        """Slopes d y / d x[columns] (n, m) in physical units as slopes in scaled units."""
+        gain_x = np.ravel(self.x_scaling.gain)[list(columns)]
+        gain_y = float(np.ravel(self.y_scaling.gain)[0])
+        scaled = np.asarray(slopes, dtype=np.float64) * gain_y / gain_x
+        return torch.as_tensor(scaled, dtype=self.dtype)
+
+    def slopes(self, theta: torch.Tensor, xs: torch.Tensor, columns: Sequence[int]) -> torch.Tensor:
+        """The networks' slopes d out / d xs[columns] (B, n, m) in scaled units."""
+        W1, b1, W2, _ = self.unpack(theta)
+        x2 = xs if xs.dim() == 2 else xs[0]
+        A = torch.matmul(x2, W1.transpose(1, 2)).add_(b1[:, None, :]).tanh_()
+        S = 1.0 - A * A
+        return torch.matmul(S * W2[:, None, :], W1[:, :, list(columns)])
+
+    def sobolev_mse_and_grad(
+        self,
+        theta: torch.Tensor,
+        xs: torch.Tensor,
+        ys: torch.Tensor,
+        columns: Sequence[int],
+        slope_targets: torch.Tensor,
+        slope_weights: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The derivative-augmented (Sobolev) loss (B,) and its gradient (B, P), analytic.
+
+        loss = mean_i (out_i - y_i)^2 + mean_i sum_j w_j (d out_i / d x_ij - t_ij)^2 over the
+        inputs j in `columns`, all in scaled units: slope_targets t (n, m), slope_weights w (m,).
+        """
+        W1, b1, W2, _ = self.unpack(theta)
+        x2 = xs if xs.dim() == 2 else xs[0]
+        cols = list(columns)
+        A = torch.matmul(x2, W1.transpose(1, 2)).add_(b1[:, None, :]).tanh_()  # (B, n, H)
+        S = 1.0 - A * A
+        e = torch.matmul(A, W2[:, :, None])[:, :, 0] + theta[:, -1:] - ys
+        W1c = W1[:, :, cols]  # (B, H, m)
+        R = torch.matmul(S * W2[:, None, :], W1c) - slope_targets  # (B, n, m)
+        n = e.shape[1]
+        loss = (e * e).mean(dim=1) + (R * R * slope_weights).sum(dim=2).mean(dim=1)
+        g = e * (2.0 / n)  # d loss / d out
+        Q = R * slope_weights * (2.0 / n)  # d loss / d slope
+        P = torch.matmul(Q, W1c.transpose(1, 2))  # (B, n, H)
+        gW2 = (g[:, :, None] * A).sum(dim=1) + (S * P).sum(dim=1)
+        dZ = W2[:, None, :] * S * (g[:, :, None] - 2.0 * A * P)
+        gW1 = torch.matmul(dZ.transpose(1, 2), x2)  # (B, H, k)
+        gW1[:, :, cols] += torch.matmul(S.transpose(1, 2), Q) * W2[:, :, None]
+        gb1 = dZ.sum(dim=1)
+        grad = torch.cat([gW1.flatten(1), gb1, gW2, g.sum(dim=1, keepdim=True)], dim=1)
+        return loss, grad
+
+    def sobolev_errors(
+        self,
+        theta: torch.Tensor,
+        xs: torch.Tensor,
+        ys: torch.Tensor,
+        columns: Sequence[int],
+        slope_targets: torch.Tensor,
+        slope_weights: torch.Tensor,
+    ) -> torch.Tensor:
+        """Errors (B, n (1 + m)): the value errors, then sqrt(w_j) (slope_ij - t_ij) row by row,
+        whose sum of squares over n is sobolev_mse_and_grad's loss (scaled units)."""
+        e = self.errors(theta, xs, ys)
+        R = (self.slopes(theta, xs, columns) - slope_targets) * slope_weights.sqrt()
+        return torch.cat([e, R.flatten(1)], dim=1)
+
+    def sobolev_errors_and_jacobian(
+        self,
+        theta: torch.Tensor,
+        xs: torch.Tensor,
+        ys: torch.Tensor,
+        columns: Sequence[int],
+        slope_targets: torch.Tensor,
+        slope_weights: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """sobolev_errors and their Jacobian (B, n (1 + m), P) with respect to theta, for
+        Levenberg-Marquardt on values and slopes (analytic: slope_ij = sum_h W2_h S_ih W1_hj,
+        S = 1 - tanh^2)."""
+        e, J_value = self.errors_and_jacobian(theta, xs, ys)
+        W1, b1, W2, _ = self.unpack(theta)
+        x2 = xs if xs.dim() == 2 else xs[0]
+        cols = list(columns)
+        B, n = e.shape
+        H, k, m = self.h_max, self.n_inputs, len(cols)
+        A = torch.matmul(x2, W1.transpose(1, 2)).add_(b1[:, None, :]).tanh_()
+        S = 1.0 - A * A
+        W1c = W1[:, :, cols].transpose(1, 2)  # (B, m, H)
+        root_w = slope_weights.sqrt()
+        R = (torch.matmul(S * W2[:, None, :], W1c.transpose(1, 2)) - slope_targets) * root_w
+        Jb1 = (W2[:, None, :] * -2.0 * A * S)[:, :, None, :] * W1c[:, None, :, :]  # (B,n,m,H)
+        JW1 = Jb1[..., None] * x2[None, :, None, None, :]  # (B, n, m, H, k)
+        direct = W2[:, None, :] * S  # (B, n, H)
+        for j, c in enumerate(cols):
+            JW1[:, :, j, :, c] += direct
+        JW2 = S[:, :, None, :] * W1c[:, None, :, :]
+        J_slope = (
+            torch.cat(
+                [JW1.reshape(B, n, m, H * k), Jb1, JW2, torch.zeros(B, n, m, 1, dtype=e.dtype)],
+                dim=3,
+            )
+            * root_w[None, None, :, None]
+        )
+        errors = torch.cat([e, R.flatten(1)], dim=1)
+        return errors, torch.cat([J_value, J_slope.reshape(B, n * m, -1)], dim=1)
+
     def errors_and_jacobian(
         self,
         theta: torch.Tensor,

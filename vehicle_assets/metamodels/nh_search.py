@@ -41,6 +41,7 @@ from vehicle_assets.metamodels.network import (
     seed_generator,
 )
 from vehicle_assets.metamodels.trainers import (
+    SlopeTargets,
     TrainingDataError,
     TrainingDataWarning,
     check_training_data,
@@ -120,6 +121,27 @@ def _batch_metrics(
     return error_metrics_batch(y, net.y_scaling.reverse(out.T).T)
 
 
+def _slope_errors(
+    net: BatchedNetwork,
+    xv: torch.Tensor,
+    slopes: SlopeTargets | None,
+    slopes_val: np.ndarray | None,
+) -> np.ndarray:
+    """Per network: the RMS error of its validation slopes over their RMS, averaged over the
+    slopes (NaN without slope targets)."""
+    if slopes is None or slopes_val is None:
+        return np.full(len(net), np.nan)
+    columns = list(slopes.columns)
+    scaled = net.slopes(net.theta, xv, columns).to(torch.float64).numpy()
+    gain_x = np.ravel(net.x_scaling.gain)[columns]
+    gain_y = float(np.ravel(net.y_scaling.gain)[0])
+    predicted = scaled * gain_x / gain_y  # (B, n, m) physical units
+    truth = np.asarray(slopes_val, dtype=np.float64)[None]
+    rms_error = np.sqrt(((predicted - truth) ** 2).mean(axis=1))
+    rms = np.sqrt((truth**2).mean(axis=1))
+    return (rms_error / np.where(rms > 0, rms, 1.0)).mean(axis=1)
+
+
 def nh_search(
     X_train: np.ndarray,
     y_train: np.ndarray,
@@ -142,6 +164,8 @@ def nh_search(
     output_name: str = "target",
     progress: Callable[[str, dict], None] | None = None,
     num_threads: int | None = 1,
+    slopes: SlopeTargets | None = None,
+    slopes_val: np.ndarray | None = None,
     **trainer_options: float,
 ) -> NhSearchResult:
     """The paper's Nh search on (X_train, y_train), judged on (X_val, y_val); see the module doc.
@@ -150,6 +174,10 @@ def nh_search(
     and their mean validation MAE, then "retrain"), e.g. to log to MLflow while the search runs.
     num_threads: torch threads during the search (default 1: on a shared 2-core CPU two threads
     stalled in bursts up to 10x slower; None leaves torch's setting).
+    slopes: derivative targets of the training cases (derivative-augmented training, see
+    trainers.SlopeTargets); slopes_val (n_val, m): the validation cases' slopes, against which
+    every network's slope error is recorded (`val_slope_error`: the RMS slope error over the RMS
+    slope, averaged over the slopes).
     """
     start = time.perf_counter()
     if nh_start < 1 or nh_step < 1 or nh_max < nh_start:
@@ -205,6 +233,8 @@ def nh_search(
         max_fail=max_fail,
         **trainer_options,
     )
+    if slopes is not None:
+        options["slope_weight"] = slopes.weight
     val_args = {"X_val": X_val, "y_val": y_val} if max_fail is not None else {}
 
     records: list[dict] = []
@@ -223,10 +253,12 @@ def nh_search(
             epochs=epochs,
             max_fail=max_fail,
             num_threads=num_threads,
+            slopes=slopes,
             **val_args,
             **trainer_options,
         )
         xv = net.scaled_data(X_val)[0]
+        slope_error = _slope_errors(net, xv, slopes, slopes_val)
         xt = net.scaled_data(X_train)[0]
         validation = _batch_metrics(net, net.theta, xv, y_val)
         train = _batch_metrics(net, net.theta, xt, y_train)
@@ -249,14 +281,17 @@ def nh_search(
                     "batch_size": len(keys),
                     "epochs_run": int(result.epochs_run[i]),
                     "stop_reason": result.stop_reason[i],
+                    "val_slope_error": float(slope_error[i]),
                 }
             )
             if phase == "retrain":
-                networks.append(
-                    finish_network(
-                        net, i, result, algorithm, epochs, X_train, y_train, X_val, y_val
-                    )
+                network = finish_network(
+                    net, i, result, algorithm, epochs, X_train, y_train, X_val, y_val
                 )
+                if slopes is not None:
+                    network.info["validation_slope_error"] = float(slope_error[i])
+                    network.info["slope_weight"] = slopes.weight
+                networks.append(network)
         return net, networks
 
     searched: list[int] = []

@@ -40,6 +40,17 @@ OUTPUT_SOURCES: dict[str, OutputSource] = {
 """The metamodel outputs: the paper's eleven (CL, CDi, Cm, CY, Cl, Cn, CDf, thrust, sfc,
 empty_weight, fuel_weight) plus the mass properties the paper fixed and we estimate."""
 
+ANTISYMMETRIC_INPUTS: tuple[str, ...] = ("beta_deg", "aileron_deg", "rudder_deg", "p_hat", "r_hat")
+"""The lateral variables: the lateral coefficients are odd in them and zero in symmetric flight."""
+
+SLOPE_INPUTS: dict[str, tuple[str, ...]] = {c: ANTISYMMETRIC_INPUTS for c in ("CY", "Cl", "Cn")}
+"""The inputs whose slopes each output's training set holds (the lattice's, by central
+differences in the runs): the lateral coefficients' stability and control derivatives (sideslip,
+roll and yaw rate, aileron, rudder), which set the dutch roll, roll and spiral modes."""
+SLOPES_IN_SYMMETRIC_FLIGHT: tuple[str, ...] = ("CY", "Cl", "Cn")
+"""Outputs whose slopes are taken at each case's symmetric condition (ANTISYMMETRIC_INPUTS set to
+0: the stability derivatives), not at the case itself: what a structured metamodel's terms are."""
+
 OUTPUTS: tuple[str, ...] = tuple(OUTPUT_SOURCES)
 """Every metamodel output: one training set, response surface and network each."""
 AERO_OUTPUTS: tuple[str, ...] = tuple(o for o, s in OUTPUT_SOURCES.items() if s.split == "aero")

@@ -30,8 +30,41 @@ from vehicle_assets.metamodels.network import (
 )
 
 TRAINING_ALGORITHMS = ("scg", "lm", "br", "lbfgs")
+SLOPE_ALGORITHMS = ("scg", "lbfgs", "lm")
+"""The trainers that take derivative (slope) targets: those driven by a loss and its gradient."""
 """The trainers by name: MATLAB's trainscg, trainlm, trainbr, and L-BFGS."""
 PerfGrad = Callable[..., tuple[torch.Tensor, torch.Tensor]]
+
+
+@dataclass(frozen=True)
+class SlopeTargets:
+    """Derivative targets of a training set, for derivative-augmented (Sobolev) training.
+
+    values (n, m): d y / d x[columns] of each training case in physical units (the disciplinary
+    model's own slopes, e.g. the vortex lattice's by central differences); weight: the slopes'
+    share of the loss. Each slope is weighted by the inverse of its mean square in scaled units,
+    so that a small slope (Cn by sideslip against Cn's whole range) counts as much as a large one.
+    """
+
+    columns: tuple[int, ...]
+    values: np.ndarray
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        values = np.asarray(self.values, dtype=np.float64)
+        if values.ndim != 2 or values.shape[1] != len(self.columns):
+            raise TrainingDataError(
+                f"slope targets of shape {values.shape} for {len(self.columns)} input columns"
+            )
+        if not np.all(np.isfinite(values)):
+            rows = np.flatnonzero(~np.isfinite(values).all(axis=1))
+            raise TrainingDataError(
+                f"{len(rows)} slope-target rows have NaN or inf values (rows {rows[:10].tolist()})"
+            )
+        if not (np.isfinite(self.weight) and self.weight > 0):
+            raise TrainingDataError(f"slope weight = {self.weight!r} must be finite and > 0")
+
+
 Errors = Callable[..., torch.Tensor]
 ErrorsJacobian = Callable[[torch.Tensor], tuple[torch.Tensor, torch.Tensor]]
 
@@ -545,6 +578,7 @@ def train_batch(
     y_val: np.ndarray | None = None,
     max_fail: int | None = None,
     num_threads: int | None = None,
+    slopes: SlopeTargets | None = None,
     **options: float,
 ) -> TrainResult:
     """Train every network of `net` (already initialised) on the same (X, y), in one tensor run.
@@ -552,10 +586,12 @@ def train_batch(
     With X_val, y_val the validation MSE is recorded per epoch; max_fail (None = off, the paper's
     setting) turns on MATLAB-style early stopping and returns each network's best-validation
     weights. options go to the optimiser (sigma, lambda_, mu, min_grad, history_size, ...);
-    num_threads sets torch's threads for the run (see `torch_threads`).
+    num_threads sets torch's threads for the run (see `torch_threads`). slopes: derivative
+    targets (SlopeTargets) added to the loss (BatchedNetwork.sobolev_mse_and_grad); the
+    gradient trainers (scg, lbfgs) take them.
     """
     with torch_threads(num_threads):
-        return _train_batch(net, X, y, algorithm, epochs, X_val, y_val, max_fail, options)
+        return _train_batch(net, X, y, algorithm, epochs, X_val, y_val, max_fail, options, slopes)
 
 
 def _train_batch(
@@ -568,9 +604,14 @@ def _train_batch(
     y_val: np.ndarray | None,
     max_fail: int | None,
     options: dict,
+    slopes: SlopeTargets | None = None,
 ) -> TrainResult:
     if algorithm not in TRAINING_ALGORITHMS:
         raise ValueError(f"algorithm must be one of {TRAINING_ALGORITHMS}, got {algorithm!r}")
+    if slopes is not None and algorithm not in SLOPE_ALGORITHMS:
+        raise ValueError(
+            f"algorithm {algorithm!r} cannot train on slope targets; use one of {SLOPE_ALGORITHMS}"
+        )
     xs, ys = net.scaled_data(X, y)
     xs = net.expand_inputs(xs)
     validation = None
@@ -584,17 +625,37 @@ def _train_batch(
 
     mask = net.mask
 
+    if slopes is not None:
+        columns = list(slopes.columns)
+        targets = net.scaled_slopes(slopes.values, columns)
+        mean_square = (targets * targets).mean(dim=0)
+        weights = slopes.weight / torch.where(mean_square > 0, mean_square, 1.0)
+
     def perf_grad(
         theta: torch.Tensor, rows: torch.Tensor | None = None
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        mse, grad = net.mse_and_grad(theta, xs, ys)
-        return mse, grad * (mask if rows is None else mask[rows])
+        if slopes is None:
+            loss, grad = net.mse_and_grad(theta, xs, ys)
+        else:
+            loss, grad = net.sobolev_mse_and_grad(theta, xs, ys, columns, targets, weights)
+        return loss, grad * (mask if rows is None else mask[rows])
 
     common = {"validation": validation, "max_fail": max_fail}
     if algorithm == "scg":
         result = scg(perf_grad, net.theta, epochs, net.real_params, **common, **options)
     elif algorithm == "lbfgs":
         result = lbfgs(perf_grad, net.theta, epochs, **common, **options)
+    elif slopes is not None:
+        result = levenberg_marquardt(
+            lambda th: net.sobolev_errors_and_jacobian(th, xs, ys, columns, targets, weights),
+            lambda th, rows=None: net.sobolev_errors(th, xs, ys, columns, targets, weights),
+            net.theta,
+            epochs,
+            mask=mask,
+            bayesian=algorithm == "br",
+            **common,
+            **options,
+        )
     else:
         jacobian = torch.empty(len(net), len(ys), net.n_params, dtype=net.dtype)
         result = levenberg_marquardt(
@@ -626,6 +687,7 @@ def fit_network(
     input_names: Sequence[str] | None = None,
     output_name: str = "target",
     num_threads: int | None = 1,
+    slopes: SlopeTargets | None = None,
     **options: float,
 ) -> Network:
     """Train one k-hidden-1 network on (X, y): mapminmax fitted on X, y; initnw; `algorithm`.
@@ -633,6 +695,7 @@ def fit_network(
     The returned Network carries its per-epoch training loss (`history`) and, in `info`, the
     training (and, with X_val, validation) MAE and R in physical units, the stop reason and time.
     num_threads: torch threads while training (default 1, robust on a shared CPU; None: as set).
+    slopes: derivative targets of the training cases (derivative-augmented training).
     """
     X, y = check_training_data(X, y, hidden, input_names, output_name)
     net = BatchedNetwork([hidden], X.shape[1], MapMinMax.fit(X), MapMinMax.fit(y), dtype)
@@ -647,6 +710,7 @@ def fit_network(
         y_val=y_val,
         max_fail=max_fail,
         num_threads=num_threads,
+        slopes=slopes,
         **options,
     )
     return finish_network(net, 0, result, algorithm, epochs, X, y, X_val, y_val)

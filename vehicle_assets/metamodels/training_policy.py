@@ -1,7 +1,12 @@
-"""How each metamodel output is trained: its algorithm, its epoch budget and its seed.
+"""How each metamodel output is trained: its algorithm, its epoch budget, its seed, and whether
+its networks learn the physics' slopes as well as its values.
 
 The scale profile gives the epoch budget of a run (the paper: 3,000); the policy says which
 trainer each output gets and caps the budget of trainers that converge in far fewer epochs.
+Two named policies (`TRAINING_PROFILES`): `paper`, the paper's configuration (values only, SCG,
+its Nh search), kept so that its NN-against-RSE comparison and figures can be regenerated; and
+`dynamic`, the default, whose lateral coefficients are structured metamodels of their
+stability and control derivatives (metamodels.structured), fitted by Levenberg-Marquardt.
 """
 
 from __future__ import annotations
@@ -25,25 +30,61 @@ Jacobian solves per network would cost the Cm search about 20 minutes."""
 
 
 @dataclass(frozen=True)
+class SearchBudget:
+    """An Nh search's grid and counts where a policy overrides the scale profile's."""
+
+    nh_start: int
+    nh_step: int
+    nh_max: int
+    repeats: int
+    retrains: int
+
+
+@dataclass(frozen=True)
 class TrainingPolicy:
     """The trainer of each output (`default_algorithm` unless named in `algorithm_by_output`)
-    and the most epochs each trainer may run (`epoch_limit_by_algorithm`; unlisted: no cap)."""
+    and the most epochs each trainer may run (`epoch_limit_by_algorithm`; unlisted: no cap).
 
+    structured_outputs: outputs trained as structured metamodels (one network per derivative
+    term, metamodels.structured), each term by `structured_algorithm` with `structured_search`
+    (None: the scale profile's search); slope_weight_by_output: outputs whose value networks
+    learn their slopes too (derivative-augmented loss, trainers.SlopeTargets), with the slopes'
+    weight in the loss.
+    """
+
+    name: str = "paper"
     algorithm_by_output: Mapping[str, str] = field(default_factory=lambda: ALGORITHM_BY_OUTPUT)
     default_algorithm: str = DEFAULT_ALGORITHM
     epoch_limit_by_algorithm: Mapping[str, int] = field(
         default_factory=lambda: EPOCH_LIMIT_BY_ALGORITHM
     )
+    structured_outputs: tuple[str, ...] = ()
+    structured_algorithm: str = "lm"
+    structured_search: SearchBudget | None = None
+    slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        named = {self.default_algorithm, *self.algorithm_by_output.values()}
-        named |= set(self.epoch_limit_by_algorithm)
+        named = {self.default_algorithm, self.structured_algorithm}
+        named |= {*self.algorithm_by_output.values(), *self.epoch_limit_by_algorithm}
         unknown = sorted(named - set(TRAINING_ALGORITHMS))
         if unknown:
             raise ValueError(f"unknown training algorithms {unknown}; known: {TRAINING_ALGORITHMS}")
+        both = sorted(set(self.structured_outputs) & set(self.slope_weight_by_output))
+        if both:
+            raise ValueError(f"outputs {both} cannot be both structured and slope-weighted")
+
+    def structured(self, output: str) -> bool:
+        """Whether `output` is trained as a structured metamodel."""
+        return output in self.structured_outputs
+
+    def slope_weight(self, output: str) -> float:
+        """The weight of `output`'s slopes in its networks' loss (0: values only)."""
+        return float(self.slope_weight_by_output.get(output, 0.0))
 
     def algorithm(self, output: str) -> str:
-        """The trainer of `output`'s networks."""
+        """The trainer of `output`'s networks (of each term, for a structured output)."""
+        if self.structured(output):
+            return self.structured_algorithm
         return self.algorithm_by_output.get(output, self.default_algorithm)
 
     def epochs(self, output: str, budget: int) -> int:
@@ -58,4 +99,29 @@ class TrainingPolicy:
 
 
 PAPER_TRAINING_POLICY = TrainingPolicy()
-"""The training policy of every rebuild: the paper's trainers, with Cm on trainlm."""
+"""The paper's configuration: values only, its trainers (Cm on trainlm), its Nh search."""
+
+DYNAMIC_TRAINING_POLICY = TrainingPolicy(
+    name="dynamic",
+    structured_outputs=("CY", "Cl", "Cn"),
+    structured_search=SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3),
+)
+"""The default: the lateral coefficients as structured metamodels of their stability and control
+derivatives (the dutch roll, roll and spiral modes depend on those, not on the values), each
+derivative's network by trainlm (300 epochs) over Nh 8, 16, 24 with the paper's stopping rule and
+three retrains; everything else as the paper. Measured on the paper-scale training sets: Cn_beta
+at symmetric flight to R 0.9998 (Nh 16) against 0.994 for the slope of the value network; see the
+closing note of issue 10 for the modes."""
+
+TRAINING_PROFILES: Mapping[str, TrainingPolicy] = MappingProxyType(
+    {"paper": PAPER_TRAINING_POLICY, "dynamic": DYNAMIC_TRAINING_POLICY}
+)
+"""The named training policies a rebuild can choose (orchestration's `training` resource)."""
+DEFAULT_TRAINING_PROFILE = "dynamic"
+
+
+def training_profile(name: str) -> TrainingPolicy:
+    """The named training policy; ValueError naming the known ones."""
+    if name not in TRAINING_PROFILES:
+        raise ValueError(f"training profile {name!r} is not one of {sorted(TRAINING_PROFILES)}")
+    return TRAINING_PROFILES[name]

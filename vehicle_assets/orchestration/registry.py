@@ -113,13 +113,13 @@ def _version_artifact(
 
 def load_version(output: str, version: str, tracking: MLflowTracking | None = None) -> Model:
     """Registered version `version` of `output`, from its weights and JSON (no unpickling)."""
-    from vehicle_assets.metamodels.model import Model  # torch: 2.5 s, paid only when loading
+    from vehicle_assets.metamodels.structured import load_any  # torch, paid only when loading
 
     def model_artifact(found: Any) -> tuple[str, dict[str, str]]:
         return f"its model artifact {found.source}", {"artifact_uri": found.source}
 
     with _version_artifact(output, version, tracking, "", model_artifact) as local:
-        return Model.load_directory(local)
+        return load_any(local)
 
 
 def load_versions(
@@ -149,7 +149,7 @@ def load_champion(
 def load_ensemble(output: str, version: str, tracking: MLflowTracking | None = None) -> list[Model]:
     """The retrained networks (the paper's 10 retrains) kept beside registered version `version`
     of `output`, in the run that version came from, in order."""
-    from vehicle_assets.metamodels.model import Model  # torch: 2.5 s, paid only when loading
+    from vehicle_assets.metamodels.structured import load_any  # torch, paid only when loading
 
     def ensemble_artifact(found: Any) -> tuple[str, dict[str, str]]:
         what = f"its ensemble artifact {ENSEMBLE_ARTIFACT_PATH!r} of run {found.run_id}"
@@ -157,4 +157,4 @@ def load_ensemble(output: str, version: str, tracking: MLflowTracking | None = N
 
     with _version_artifact(output, version, tracking, "ensemble_", ensemble_artifact) as local:
         members = sorted(m for m in local.iterdir() if m.is_dir())
-        return [Model.load_directory(member) for member in members]
+        return [load_any(member) for member in members]

@@ -16,6 +16,8 @@ from vehicle_assets.orchestration.scale import ScaleProfile, profile
 if TYPE_CHECKING:
     from mlflow import MlflowClient
 
+    from vehicle_assets.metamodels.training_policy import TrainingPolicy
+
 T = TypeVar("T")
 EXPERIMENT_NAME = "vehicle_assets"
 
@@ -114,3 +116,28 @@ class ScaleResource(ConfigurableResource):
 
     def profile(self) -> ScaleProfile:
         return profile(self.profile_name)
+
+
+TRAINING_ENV = "VEHICLE_ASSETS_TRAINING"
+
+
+def default_training_profile_name() -> str:
+    """The training profile a code location starts with: `$VEHICLE_ASSETS_TRAINING`, else the
+    core's default (metamodels.training_policy.DEFAULT_TRAINING_PROFILE)."""
+    import os
+
+    from vehicle_assets.metamodels.training_policy import DEFAULT_TRAINING_PROFILE
+
+    return os.environ.get(TRAINING_ENV, DEFAULT_TRAINING_PROFILE)
+
+
+class TrainingResource(ConfigurableResource):
+    """Which training policy the network assets use: `dynamic` (the default: structured lateral
+    metamodels) or `paper` (the paper's configuration, values only), by name."""
+
+    profile_name: str = "dynamic"
+
+    def policy(self) -> "TrainingPolicy":
+        from vehicle_assets.metamodels.training_policy import training_profile
+
+        return training_profile(self.profile_name)

@@ -18,11 +18,14 @@ import pandas as pd
 import torch
 from mlflow.entities import Metric, Param
 
-from vehicle_assets.metamodels.datasets import arrays
+from vehicle_assets.metamodels.datasets import arrays, slope_arrays
 from vehicle_assets.metamodels.error_metrics import error_metrics, error_metrics_batch
 from vehicle_assets.metamodels.error_model import error_figure
 from vehicle_assets.metamodels.model import Model
 from vehicle_assets.metamodels.nh_search import NhSearchResult, nh_search
+from vehicle_assets.metamodels.structured import structured_search
+from vehicle_assets.metamodels.structured import term_name as structured_term_name
+from vehicle_assets.metamodels.trainers import SlopeTargets
 from vehicle_assets.metamodels.training_policy import PAPER_TRAINING_POLICY, TrainingPolicy
 from vehicle_assets.orchestration.plots import markdown_image, new_figure, png_bytes
 from vehicle_assets.orchestration.registry import MODEL_ARTIFACT_PATH, register_champion
@@ -75,13 +78,14 @@ def _metric_batches(client, run_id: str, key: str, values: np.ndarray) -> None:
 
 
 def _log_children(
-    client, experiment: str, parent_id: str, output: str, result: NhSearchResult
+    client, experiment: str, parent_id: str, output: str, result: NhSearchResult, label: str = ""
 ) -> None:
+    label = label or output
     for record in result.records.itertuples(index=False):
         child = retry_locked(
             lambda record=record: client.create_run(
                 experiment,
-                run_name=f"{output} Nh={record.hidden} {record.phase} {record.repeat}",
+                run_name=f"{label} Nh={record.hidden} {record.phase} {record.repeat}",
                 tags={"mlflow.parentRunId": parent_id, "output": output, "phase": record.phase},
             )
         )
@@ -131,37 +135,27 @@ def train_and_track(
     experiment = tracking.experiment_id()
     parent = retry_locked(
         lambda: client.create_run(
-            experiment, run_name=f"{output} Nh search", tags={"output": output, "kind": "nh_search"}
+            experiment,
+            run_name=f"{output} Nh search",
+            tags={"output": output, "kind": "nh_search", "training_profile": policy.name},
         )
     )
     parent_id = parent.info.run_id
     try:
-        result = nh_search(
-            X,
-            y,
-            X_val,
-            y_val,
-            nh_start=scale.nh_start,
-            nh_step=scale.nh_step,
-            nh_max=scale.nh_max,
-            repeats=scale.repeats,
-            epochs=epochs,
-            retrains=scale.retrains,
-            algorithm=algorithm,
-            seed=policy.seed(output),
-            input_names=names,
-            output_name=output,
-            progress=lambda stage, info: log(f"{output} {stage}: {info}"),
-            num_threads=torch.get_num_threads(),
-        )
-        predicted = result.best.predict(X_val)
+        fit = _search(output, training_set, X, y, X_val, y_val, names, scale, policy, log)
+        best, ensemble = fit["best"], fit["ensemble"]
+        predicted = best.predict(X_val)
         network = error_metrics(y_val, predicted)
-        train = error_metrics(y, result.best.predict(X))
+        train = error_metrics(y, best.predict(X))
         rse_mae = response_surface["validation"]["mae"]
-        ensemble_val = np.array([member.predict(X_val) for member in result.ensemble])
+        ensemble_val = np.array([member.predict(X_val) for member in ensemble])
         summary = {
             "output": output,
-            "hidden_neurons": int(result.optimum_hidden),
+            "training_profile": policy.name,
+            "structure": fit["structure"],
+            "hidden_neurons": fit["hidden_neurons"],
+            "term_hidden_neurons": fit["term_hidden_neurons"],
+            "term_validation_r": fit["term_validation_r"],
             "algorithm": algorithm,
             "epochs": epochs,
             "n_train": len(y),
@@ -177,12 +171,13 @@ def train_and_track(
             "target_range": float(np.ptp(np.concatenate([y, y_val]))),
             "ensemble_validation_mae": error_metrics_batch(y_val, ensemble_val)["mae"].tolist(),
             "ensemble_validation_std_mean": float(ensemble_val.std(axis=0).mean()),
-            "search_wall_time_s": result.wall_time_s,
-            "stop_reason": result.stop_reason,
-            "curve": result.curve.reset_index().to_dict(orient="list"),
-            "quadratic": result.quadratic,
+            "search_wall_time_s": fit["wall_time_s"],
+            "stop_reason": fit["stop_reason"],
+            "curve": fit["curve"].reset_index().to_dict(orient="list"),
+            "quadratic": fit["quadratic"],
         }
-        _log_children(client, experiment, parent_id, output, result)
+        for label, searched in fit["searches"].items():
+            _log_children(client, experiment, parent_id, output, searched, label)
         _log_parent(client, parent_id, summary, scale)
         with tempfile.TemporaryDirectory() as folder:
             root = Path(folder)
@@ -195,25 +190,28 @@ def train_and_track(
                     "rse_validation_mae",
                     "n_train",
                     "n_validation",
+                    "training_profile",
                 )
             }
-            Model(result.best, names, output, metadata).save(root / MODEL_ARTIFACT_PATH)
-            for index, member in enumerate(result.ensemble):
-                Model(member, names, output, {"ensemble_member": index}).save(
-                    root / "ensemble" / f"member_{index:02d}"
-                )
+            best.metadata.update(metadata)
+            best.save(root / MODEL_ARTIFACT_PATH)
+            for index, member in enumerate(ensemble):
+                member.metadata.update({"ensemble_member": index})
+                member.save(root / "ensemble" / f"member_{index:02d}")
             figures = root / "figures"
             figures.mkdir()
             (figures / "nh_search.png").write_bytes(
                 png_bytes(
-                    _nh_curve_figure(output, result.curve, result.quadratic, result.optimum_hidden)
+                    _nh_curve_figure(
+                        fit["curve_label"], fit["curve"], fit["quadratic"], fit["curve_optimum"]
+                    )
                 )
             )
             (figures / "actual_vs_predicted_and_errors.png").write_bytes(
                 png_bytes(error_figure(y_val, predicted, output))
             )
-            result.curve.to_csv(root / "nh_search_curve.csv")
-            result.records.to_csv(root / "trained_networks.csv", index=False)
+            fit["curve"].to_csv(root / "nh_search_curve.csv")
+            fit["records"].to_csv(root / "trained_networks.csv", index=False)
             retry_locked(lambda: client.log_artifacts(parent_id, str(root)))
         summary["run_id"] = parent_id
         summary["model_version"] = register_champion(tracking, output, parent_id)
@@ -223,6 +221,111 @@ def train_and_track(
     except BaseException:
         retry_locked(lambda: client.set_terminated(parent_id, "FAILED"))
         raise
+
+
+def _search(
+    output: str,
+    training_set: pd.DataFrame,
+    X: np.ndarray,
+    y: np.ndarray,
+    X_val: np.ndarray,
+    y_val: np.ndarray,
+    names: list[str],
+    scale: ScaleProfile,
+    policy: TrainingPolicy,
+    log: Callable[[str], None],
+) -> dict:
+    """The Nh search of `output` as its training policy says: one network on the values
+    (optionally with the slopes in the loss), or a structured metamodel (one search per term).
+    Returns the best and ensemble models and what the summary and figures need."""
+    common = {
+        "epochs": policy.epochs(output, scale.epochs),
+        "algorithm": policy.algorithm(output),
+        "num_threads": torch.get_num_threads(),
+    }
+    budget = policy.structured_search if policy.structured(output) else None
+    grid = {
+        "nh_start": (budget or scale).nh_start,
+        "nh_step": (budget or scale).nh_step,
+        "nh_max": (budget or scale).nh_max,
+        "repeats": (budget or scale).repeats,
+        "retrains": (budget or scale).retrains,
+    }
+    if policy.structured(output):
+        fit = structured_search(
+            output,
+            training_set,
+            seed=policy.seed,
+            progress=lambda stage, info: log(f"{output} {stage}: {info}"),
+            **grid,
+            **common,
+        )
+        terms = fit.terms
+        first = next(iter(terms))
+        label = structured_term_name(output, first)
+        records = pd.concat(
+            [r.records.assign(term=structured_term_name(output, m)) for m, r in terms.items()],
+            ignore_index=True,
+        )
+        return {
+            "best": fit.best,
+            "ensemble": fit.ensemble,
+            "structure": "structured",
+            "hidden_neurons": max(int(r.optimum_hidden) for r in terms.values()),
+            "term_hidden_neurons": {
+                structured_term_name(output, m): int(r.optimum_hidden) for m, r in terms.items()
+            },
+            "term_validation_r": {
+                structured_term_name(output, m): float(r.best.info["validation"]["r"])
+                for m, r in terms.items()
+            },
+            "wall_time_s": fit.wall_time_s,
+            "stop_reason": "; ".join(
+                f"{structured_term_name(output, m)}: {r.stop_reason}" for m, r in terms.items()
+            ),
+            "curve": terms[first].curve,
+            "quadratic": terms[first].quadratic,
+            "curve_label": label,
+            "curve_optimum": terms[first].optimum_hidden,
+            "records": records,
+            "searches": {structured_term_name(output, m): r for m, r in terms.items()},
+        }
+    slopes, slopes_val = None, None
+    weight = policy.slope_weight(output)
+    if weight > 0:
+        columns, values = slope_arrays(training_set, "train")
+        slopes = SlopeTargets(tuple(columns), values, weight)
+        slopes_val = slope_arrays(training_set, "validation")[1]
+    result = nh_search(
+        X,
+        y,
+        X_val,
+        y_val,
+        seed=policy.seed(output),
+        input_names=names,
+        output_name=output,
+        progress=lambda stage, info: log(f"{output} {stage}: {info}"),
+        slopes=slopes,
+        slopes_val=slopes_val,
+        **grid,
+        **common,
+    )
+    return {
+        "best": Model(result.best, names, output, {}),
+        "ensemble": [Model(m, names, output, {}) for m in result.ensemble],
+        "structure": "values and slopes" if slopes is not None else "values",
+        "hidden_neurons": int(result.optimum_hidden),
+        "term_hidden_neurons": {},
+        "term_validation_r": {},
+        "wall_time_s": result.wall_time_s,
+        "stop_reason": result.stop_reason,
+        "curve": result.curve,
+        "quadratic": result.quadratic,
+        "curve_label": output,
+        "curve_optimum": result.optimum_hidden,
+        "records": result.records,
+        "searches": {output: result},
+    }
 
 
 def _log_parent(client, run_id: str, summary: dict, scale: ScaleProfile) -> None:

@@ -765,6 +765,96 @@ def evaluate_batch(
     return full[[*COEFFICIENTS, "CL_adot", "Cm_adot", "valid", "reason"]]
 
 
+DERIVATIVE_STEPS: dict[str, float] = {
+    "alpha_deg": 0.25,
+    "beta_deg": 0.25,
+    "elevator_deg": 0.25,
+    "aileron_deg": 0.25,
+    "rudder_deg": 0.25,
+    "flap_deg": 0.25,
+    "p_hat": 0.002,
+    "q_hat": 0.002,
+    "r_hat": 0.002,
+    "mach": 0.005,
+}
+"""Half steps of the central differences of `evaluate_with_derivatives_batch`, in each
+condition's own unit. The coefficients are smooth and nearly linear in the angles and rates on
+these scales (truncation below 1e-5 of a slope); the lattice's float32 kernels move a coefficient
+in steps of about 1e-7 with Mach (see dynamics.physics_vehicle.DIFFERENCE_STEP), 2e-5 of a Mach
+slope at a 0.005 step."""
+
+
+def derivative_column(coefficient: str, condition: str) -> str:
+    """The column name of d(coefficient)/d(condition), e.g. 'dCn_dbeta_deg'."""
+    return f"d{coefficient}_d{condition}"
+
+
+def evaluate_with_derivatives_batch(
+    designs: pd.DataFrame,
+    conditions: pd.DataFrame,
+    wrt: Sequence[str],
+    coefficients: Sequence[str] = COEFFICIENTS,
+    mesh: Mapping[str, tuple[int, int]] | None = None,
+    zero_at: Sequence[str] = (),
+) -> pd.DataFrame:
+    """evaluate_batch's columns plus the coefficients' derivatives with respect to the conditions
+    `wrt` (columns `derivative_column(c, x)`, per the condition's unit), by central differences
+    of DERIVATIVE_STEPS, taken at each row's conditions with the conditions `zero_at` set to 0
+    (e.g. the antisymmetric ones: the stability derivatives in symmetric flight).
+
+    Every perturbed case is solved in the same call as its base case, so that all but the Mach
+    steps reuse the base case's lattice matrix (one per design and Mach): the derivatives of five
+    conditions cost about a third more than the values alone. A row is valid when its base case
+    is (the ranges checked as evaluate_batch checks them) and every perturbed case solved; a
+    step may cross a range limit (the lattice is defined past it).
+    """
+    design_space.check_columns(designs, "designs")
+    design_space.check_columns(conditions, "conditions", CONDITION_COLUMNS)
+    design_space.check_names(wrt, tuple(DERIVATIVE_STEPS), "condition", "wrt")
+    design_space.check_names(coefficients, COEFFICIENTS, "coefficient", "coefficients")
+    design_space.check_names(zero_at, CONDITION_KEYS, "condition", "zero_at")
+    conditions = conditions.reset_index(drop=True)
+    stacked_c = [conditions]
+    about = conditions.copy()
+    for name in zero_at:
+        about[name] = 0.0
+    for name in wrt:
+        for sign in (1.0, -1.0):
+            shifted = about.copy()
+            value = pd.to_numeric(shifted[name], errors="coerce") if name in shifted else 0.0
+            shifted[name] = value + sign * DERIVATIVE_STEPS[name]
+            stacked_c.append(shifted)
+    stacked_d = pd.concat([designs.reset_index(drop=True)] * len(stacked_c), ignore_index=True)
+    every = _evaluate_frame(
+        stacked_d, pd.concat(stacked_c, ignore_index=True), mesh, check_ranges=False
+    )
+    n = len(conditions)
+    result = every.iloc[:n][[*COEFFICIENTS, "CL_adot", "Cm_adot", "valid", "reason"]]
+    result = result.set_axis(designs.index).copy()
+    present = [name for name in CONDITION_KEYS if name in conditions.columns]
+    out_of_range = design_space.check_frame(conditions, present).to_numpy()
+    valid = result["valid"].to_numpy(bool).copy()
+    reasons = result["reason"].to_numpy(object)
+    reasons = np.where(valid & (out_of_range != ""), out_of_range, reasons)
+    valid &= out_of_range == ""
+    for j, name in enumerate(wrt):
+        plus = every.iloc[(2 * j + 1) * n : (2 * j + 2) * n]
+        minus = every.iloc[(2 * j + 2) * n : (2 * j + 3) * n]
+        solved = plus["valid"].to_numpy(bool) & minus["valid"].to_numpy(bool)
+        reasons = np.where(
+            valid & ~solved, f"the lattice did not solve at a {name} derivative step", reasons
+        )
+        valid &= solved
+        for c in coefficients:
+            slope = (plus[c].to_numpy(float) - minus[c].to_numpy(float)) / (
+                2.0 * DERIVATIVE_STEPS[name]
+            )
+            result[derivative_column(c, name)] = slope
+    result["valid"] = valid
+    result["reason"] = reasons.astype(str)
+    return result
+
+
 def _validated(
     design: Mapping[str, object], condition: Mapping[str, object]
 ) -> tuple[dict[str, float], dict[str, float]]:

@@ -15,7 +15,11 @@ from dagster import AssetExecutionContext, AssetIn, AssetsDefinition, MetadataVa
 from vehicle_assets.metamodels.datasets import SPLIT, build_training_set, input_names
 from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, OUTPUTS
 from vehicle_assets.orchestration.concurrency import share_cores
-from vehicle_assets.orchestration.resources import MLflowTracking, ScaleResource
+from vehicle_assets.orchestration.resources import (
+    MLflowTracking,
+    ScaleResource,
+    TrainingResource,
+)
 from vehicle_assets.orchestration.scale import ScaleProfile
 
 
@@ -90,13 +94,15 @@ def _network_asset(output: str) -> AssetsDefinition:
             "training_set": AssetIn(f"training_set_{output}"),
             "response_surface": AssetIn(f"response_surface_{output}"),
         },
-        description=f"The {output} network chosen by the paper's Nh search, tracked in MLflow "
+        description=f"The {output} network chosen by the paper's Nh search (a structured "
+        "metamodel of its derivatives where the training profile says so), tracked in MLflow "
         f"and registered as vehicle_assets.{output}@champion.",
     )
     def network(
         context: AssetExecutionContext,
         scale: ScaleResource,
         mlflow: MLflowTracking,
+        training: TrainingResource,
         training_set: pd.DataFrame,
         response_surface: dict,
     ) -> dict:
@@ -107,10 +113,18 @@ def _network_asset(output: str) -> AssetsDefinition:
 
         share_cores()
         summary = train_and_track(
-            output, training_set, response_surface, mlflow, scale.profile(), context.log.info
+            output,
+            training_set,
+            response_surface,
+            mlflow,
+            scale.profile(),
+            context.log.info,
+            training.policy(),
         )
         context.add_output_metadata(
             {
+                "training_profile": summary["training_profile"],
+                "structure": summary["structure"],
                 "hidden_neurons": summary["hidden_neurons"],
                 "validation_mae": summary["validation_mae"],
                 "validation_r": summary["validation_r"],

@@ -1,0 +1,296 @@
+"""Structured metamodels: a coefficient as a sum of networks, each times one of its inputs.
+
+A lateral coefficient of the vortex lattice is odd in the antisymmetric variables (sideslip, roll
+and yaw rate, aileron, rudder): it vanishes in symmetric flight and is close to linear in them,
+
+    C(s, x) = sum_k D_k(s) x_k,   D_k = dC/dx_k at x = 0,
+
+with s the symmetric variables (the design, Mach, alpha, flap, elevator). The stability and
+control derivatives D_k are what the dutch roll, roll and spiral modes depend on. A network fitted
+to C over all of Table 1 spends its accuracy on the large rudder and sideslip effects and gets the
+small slopes near neutral directional stability wrong by 10-20 % of their spread; one network per
+derivative, trained on the lattice's own derivatives at x = 0 (physics.aero, central differences
+in the runs), fits them to R >= 0.9998 (the note of issue 10 measures both).
+
+A `StructuredModel` answers as a `Model` does (input_names, predict, predict_torch, save), so
+the dynamic model and the registry take it unchanged. It is stored as a folder: structure.json
+(the terms, checksummed) and one ordinary Model folder per term (its own weights.npz and
+metadata.json, checksummed as every Model).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from vehicle_assets.design_space import METAMODEL_INPUTS
+from vehicle_assets.metamodels.model import CHECKSUM_KEY, Model, ModelIntegrityError
+from vehicle_assets.metamodels.outputs import ANTISYMMETRIC_INPUTS
+
+STRUCTURE_FILE = "structure.json"
+STRUCTURE_FORMAT = "vehicle_assets.metamodels.StructuredModel"
+
+STRUCTURED_OUTPUTS: tuple[str, ...] = ("CY", "Cl", "Cn")
+"""The outputs a structured metamodel can represent (lateral: zero in symmetric flight)."""
+
+
+def term_name(output: str, multiplier: str) -> str:
+    """The name of the term of `output` that `multiplier` multiplies: its derivative's name."""
+    return f"d{output}_d{multiplier}"
+
+
+def symmetric_inputs(output: str) -> list[str]:
+    """The inputs of each term's network: the output's inputs less the antisymmetric ones."""
+    return [n for n in METAMODEL_INPUTS[output] if n not in ANTISYMMETRIC_INPUTS]
+
+
+def multipliers(output: str) -> list[str]:
+    """The antisymmetric inputs of `output`, in its input order: one term each."""
+    return [n for n in METAMODEL_INPUTS[output] if n in ANTISYMMETRIC_INPUTS]
+
+
+@dataclass
+class StructuredModel:
+    """C = sum over terms of term_model(symmetric inputs) * multiplier, with named inputs."""
+
+    output_name: str
+    input_names: list[str]
+    terms: dict[str, Model]
+    term_multipliers: dict[str, str]
+    metadata: dict
+
+    def __post_init__(self) -> None:
+        self.input_names = [str(n) for n in self.input_names]
+        if set(self.terms) != set(self.term_multipliers):
+            raise ValueError(
+                f"terms {sorted(self.terms)} and multipliers {sorted(self.term_multipliers)} "
+                "must name the same terms"
+            )
+        for name, model in self.terms.items():
+            unknown = [n for n in (*model.input_names, self.term_multipliers[name])]
+            unknown = [n for n in unknown if n not in self.input_names]
+            if unknown:
+                raise ValueError(f"term {name} needs inputs {unknown} outside {self.input_names}")
+        self._columns = {
+            name: [self.input_names.index(n) for n in model.input_names]
+            for name, model in self.terms.items()
+        }
+        self._multiplier = {
+            name: self.input_names.index(m) for name, m in self.term_multipliers.items()
+        }
+
+    def __repr__(self) -> str:
+        return f"StructuredModel({self.output_name!r}, terms={list(self.terms)})"
+
+    def _matrix(self, frame: Any) -> np.ndarray:
+        if isinstance(frame, pd.DataFrame | Mapping):
+            missing = [n for n in self.input_names if n not in frame]
+            if missing:
+                raise KeyError(f"{self.output_name} model needs input columns {missing}")
+            columns = [np.asarray(frame[n], dtype=np.float64).reshape(-1) for n in self.input_names]
+            return np.column_stack(columns)
+        X = np.asarray(frame, dtype=np.float64)
+        return X[None, :] if X.ndim == 1 else X
+
+    def predict(self, frame: pd.DataFrame | Mapping | np.ndarray) -> np.ndarray:
+        """Predictions (n,) for the named input columns of `frame` (or an (n, k) array)."""
+        X = self._matrix(frame)
+        total = np.zeros(len(X))
+        for name, model in self.terms.items():
+            total += model.network.predict(X[:, self._columns[name]]) * X[:, self._multiplier[name]]
+        return total
+
+    __call__ = predict
+
+    def predict_torch(self, x: Any) -> Any:
+        """Differentiable prediction (...,) for x (..., k) in input_names order, physical units."""
+        total = None
+        for name, model in self.terms.items():
+            term = model.network.predict_torch(x[..., self._columns[name]])
+            term = term * x[..., self._multiplier[name]]
+            total = term if total is None else total + term
+        return total
+
+    def term_values(self, frame: pd.DataFrame | Mapping | np.ndarray) -> dict[str, np.ndarray]:
+        """Each term's network output (its derivative, n,) at the symmetric inputs of `frame`."""
+        X = self._matrix(frame)
+        return {
+            name: model.network.predict(X[:, self._columns[name]])
+            for name, model in self.terms.items()
+        }
+
+    def _definition(self) -> dict:
+        return {
+            "format": STRUCTURE_FORMAT,
+            "output_name": self.output_name,
+            "input_names": self.input_names,
+            "terms": {name: self.term_multipliers[name] for name in self.terms},
+        }
+
+    def save(self, directory: str | Path) -> Path:
+        """structure.json (terms, multipliers, metadata; the definition checksummed) and one
+        Model folder per term under `directory`."""
+        path = Path(directory)
+        path.mkdir(parents=True, exist_ok=True)
+        for name, model in self.terms.items():
+            model.save(path / name)
+        definition = self._definition()
+        document = {
+            **definition,
+            "metadata": json.loads(json.dumps(self.metadata, default=float, allow_nan=True)),
+            CHECKSUM_KEY: _checksum(definition),
+        }
+        (path / STRUCTURE_FILE).write_text(json.dumps(document, indent=2, allow_nan=True))
+        return path
+
+    @classmethod
+    def load_directory(cls, directory: str | Path) -> StructuredModel:
+        """Read a model written by save; ModelIntegrityError names the file at fault (each term
+        is checked as Model.load_directory checks a model)."""
+        path = Path(directory)
+        structure_file = path / STRUCTURE_FILE
+        try:
+            document = json.loads(structure_file.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise ModelIntegrityError(f"{structure_file}: unreadable ({error})") from error
+        if not isinstance(document, dict) or document.get("format") != STRUCTURE_FORMAT:
+            raise ModelIntegrityError(f"{structure_file} is not a {STRUCTURE_FORMAT} file")
+        definition = {k: document.get(k) for k in ("format", "output_name", "input_names", "terms")}
+        if document.get(CHECKSUM_KEY) != _checksum(definition):
+            raise ModelIntegrityError(
+                f"{structure_file}: the terms, inputs or output do not match their checksum "
+                "(changed since the model was saved)"
+            )
+        terms = {name: Model.load_directory(path / name) for name in definition["terms"]}
+        try:
+            return cls(
+                definition["output_name"],
+                definition["input_names"],
+                terms,
+                dict(definition["terms"]),
+                document.get("metadata", {}),
+            )
+        except ValueError as error:
+            raise ModelIntegrityError(f"{structure_file}: {error}") from error
+
+
+def _checksum(definition: Mapping[str, Any]) -> str:
+    text = json.dumps(definition, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def load_any(directory: str | Path) -> Model | StructuredModel:
+    """The model stored in `directory`: a StructuredModel where it holds structure.json, else a
+    Model (Model.load_directory's rules)."""
+    path = Path(directory)
+    if (path / STRUCTURE_FILE).is_file():
+        return StructuredModel.load_directory(path)
+    found = sorted(path.glob(f"*/{STRUCTURE_FILE}")) if path.is_dir() else []
+    if len(found) == 1:
+        return StructuredModel.load_directory(found[0].parent)
+    return Model.load_directory(path)
+
+
+def assemble(
+    output: str, term_models: Mapping[str, Model], metadata: Mapping[str, Any] | None = None
+) -> StructuredModel:
+    """The structured model of `output` from its terms' models ({multiplier: Model})."""
+    names = {term_name(output, m): model for m, model in term_models.items()}
+    return StructuredModel(
+        output,
+        list(METAMODEL_INPUTS[output]),
+        names,
+        {term_name(output, m): m for m in term_models},
+        dict(metadata or {}),
+    )
+
+
+def structured_training_set(training_set: pd.DataFrame, multiplier: str) -> pd.DataFrame:
+    """The training set of one term: the symmetric inputs, the term's derivative as target (the
+    training set's slope column `dtarget_d<multiplier>`, at the symmetric condition), the split."""
+    from vehicle_assets.metamodels.datasets import SPLIT, TARGET, input_names, slope_column
+
+    inputs = [n for n in input_names(training_set) if n not in ANTISYMMETRIC_INPUTS]
+    column = slope_column(multiplier)
+    if column not in training_set:
+        raise ValueError(f"the training set has no slope column {column!r} for term {multiplier}")
+    frame = training_set[inputs].copy()
+    frame[TARGET] = training_set[column].to_numpy(float)
+    for extra in ("case_id", SPLIT):
+        if extra in training_set:
+            frame[extra] = training_set[extra].to_numpy()
+    return frame
+
+
+@dataclass
+class StructuredSearchResult:
+    """The structured metamodel of one output: the best network of each term's Nh search
+    assembled (`best`), the retrains assembled member by member (`ensemble`), and each term's
+    search (`terms`, by multiplier)."""
+
+    best: StructuredModel
+    ensemble: list[StructuredModel]
+    terms: dict[str, Any]
+    wall_time_s: float
+
+
+def structured_search(
+    output: str,
+    training_set: pd.DataFrame,
+    *,
+    seed: Callable[[str], int],
+    progress: Callable[[str, dict], None] | None = None,
+    **search: Any,
+) -> StructuredSearchResult:
+    """An Nh search (metamodels.nh_search, with `search`'s grid, counts, trainer and epochs) for
+    every term of `output` on its derivative targets, the terms' networks assembled into the
+    output's StructuredModel; seed(term name) gives each term's search seed."""
+    import time
+
+    from vehicle_assets.metamodels.datasets import arrays
+    from vehicle_assets.metamodels.nh_search import nh_search
+
+    start = time.perf_counter()
+    results, names = {}, {}
+    for multiplier in multipliers(output):
+        name = term_name(output, multiplier)
+        frame = structured_training_set(training_set, multiplier)
+        X, y, inputs = arrays(frame, "train")
+        X_val, y_val, _ = arrays(frame, "validation")
+        results[multiplier] = nh_search(
+            X,
+            y,
+            X_val,
+            y_val,
+            seed=seed(name),
+            input_names=inputs,
+            output_name=name,
+            progress=(lambda stage, info, n=name: progress(stage, {"term": n, **info}))
+            if progress
+            else None,
+            **search,
+        )
+        names[multiplier] = inputs
+
+    def assembled(pick: Callable[[Any], Any], **meta: Any) -> StructuredModel:
+        models = {
+            m: Model(pick(r), names[m], term_name(output, m), meta) for m, r in results.items()
+        }
+        return assemble(output, models, meta)
+
+    retrains = min(len(r.ensemble) for r in results.values())
+    return StructuredSearchResult(
+        best=assembled(lambda r: r.best),
+        ensemble=[
+            assembled(lambda r, i=i: r.ensemble[i], ensemble_member=i) for i in range(retrains)
+        ],
+        terms=results,
+        wall_time_s=time.perf_counter() - start,
+    )

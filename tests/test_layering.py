@@ -12,7 +12,7 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "vehicle_assets"
 CORE = ("physics", "metamodels", "dynamics", "uncertainty")
-CORE_FILES = ("design_space.py", "units.py")
+CORE_FILES = ("design_space.py", "units.py", "aircraft.py")
 FORBIDDEN = ("vehicle_assets.orchestration", "vehicle_assets.definitions", "dagster", "mlflow")
 
 

@@ -7,7 +7,10 @@ import os
 import subprocess
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
+from vehicle_assets import aircraft
+from vehicle_assets.orchestration.aircraft import CONFIG_ENV
 from vehicle_assets.orchestration.home import (
     HOME_ENV,
     mlflow_artifact_dir,
@@ -26,6 +29,16 @@ def _environment(scale: str) -> dict[str, str]:
     env["DAGSTER_HOME"] = str(prepare_dagster_home())
     env[SCALE_ENV] = scale
     return env
+
+
+def _use_config(path: str | None) -> str:
+    """Check an aircraft config file before anything runs and point the run at it (its name)."""
+    if not path:
+        return aircraft.active().name
+    config = aircraft.load(path)  # AircraftConfigError names the key, its value and the rule
+    config.scaled(PROFILES["paper"]), config.scaled(PROFILES["smoke"])
+    os.environ[CONFIG_ENV] = str(Path(path).resolve())
+    return config.name
 
 
 def rebuild(job: str, scale: str) -> int:
@@ -91,6 +104,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     build = commands.add_parser("rebuild", help="materialise a job's assets")
     build.add_argument("--job", choices=JOBS, default="full_rebuild")
     build.add_argument("--scale", choices=sorted(PROFILES), default="paper")
+    build.add_argument("--config", help="an aircraft config (TOML): examples/table1_150pax.toml")
     serve = commands.add_parser("ui", help="start the Dagster and MLflow UIs on 127.0.0.1")
     serve.add_argument("--scale", choices=sorted(PROFILES), default="paper")
     serve.add_argument("--dagster-port", type=int, default=3000)
@@ -98,6 +112,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     commands.add_parser("home", help="print where the state lives")
     args = parser.parse_args(argv)
     if args.command == "rebuild":
+        try:
+            print(f"aircraft: {_use_config(args.config)}", flush=True)
+        except aircraft.AircraftConfigError as error:
+            parser.error(str(error))
         return rebuild(args.job, args.scale)
     if args.command == "ui":
         return ui(args.scale, args.dagster_port, args.mlflow_port)

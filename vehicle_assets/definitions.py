@@ -5,6 +5,11 @@ from __future__ import annotations
 from dagster import Definitions, load_assets_from_modules, multiprocess_executor
 
 from vehicle_assets.orchestration import checks, jobs
+from vehicle_assets.orchestration.aircraft import (
+    AircraftResource,
+    config_from,
+    with_config_version,
+)
 from vehicle_assets.orchestration.assets import (
     design,
     disciplines,
@@ -19,10 +24,13 @@ from vehicle_assets.orchestration.resources import MLflowTracking, ScaleResource
 from vehicle_assets.orchestration.scale import default_profile_name
 
 defs = Definitions(
-    assets=[
-        *load_assets_from_modules([design, disciplines, dynamics, reports, validation]),
-        *metamodels.ALL,
-    ],
+    assets=with_config_version(
+        [
+            *load_assets_from_modules([design, disciplines, dynamics, reports, validation]),
+            *metamodels.ALL,
+        ],
+        config_from(),
+    ),
     asset_checks=[
         *checks.RUN_CHECKS,
         checks.engine_deck_covers_envelope,
@@ -35,6 +43,7 @@ defs = Definitions(
         "io_manager": AssetStorage(),
         "scale": ScaleResource(profile_name=default_profile_name()),
         "mlflow": MLflowTracking(),
+        "aircraft": AircraftResource(),
     },
     executor=multiprocess_executor.configured({"max_concurrent": max_concurrent_steps()}),
 )

@@ -12,8 +12,9 @@ from __future__ import annotations
 import math
 import numbers
 import warnings
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -453,6 +454,9 @@ CASE_VARIABLES: dict[str, list[str]] = {
 (q_hat for the longitudinal set, p_hat and r_hat for the lateral set); everything else is held at
 the baseline design and at zero rates and deflections."""
 
+FRICTION_MIN_MACH = 0.1
+"""Friction drag is sampled from Mach 0.1: its Reynolds number vanishes at Mach 0."""
+
 CASE_SAMPLING_BOUNDS: dict[str, dict[str, tuple[float, float]]] = {
     "friction_drag": {"mach": (0.1, 0.9), "altitude_ft": (0.0, 43000.0)},
 }
@@ -498,3 +502,93 @@ def sample_cases(kind: str, n: int, method: str = "random", seed: int = 0) -> pd
             frame[name] = drawn[name]
     frame.insert(0, "case_id", np.arange(n))
     return frame
+
+
+DEFAULT_ENGINE_DECK = "turbofan_28k"
+"""The engine deck of the 150-passenger transport: the FLOPS-derived deck shipped with Aviary."""
+
+
+@dataclass(frozen=True)
+class Airplane:
+    """The airplane the module's tables describe: ranges, fixed values, baseline, engine deck and
+    design mission (the Mission's fields; empty: physics.sizing.Mission's defaults).
+
+    `configured` swaps it in for a block; `aircraft.AircraftConfig` builds and checks one from a
+    file. The variable names never change: the parametrisation stays Table 1's.
+    """
+
+    design_ranges: Mapping[str, tuple[float, float]]
+    operating_ranges: Mapping[str, tuple[float, float]]
+    fixed: Mapping[str, float]
+    baseline: Mapping[str, float]
+    engine_deck: str = DEFAULT_ENGINE_DECK
+    mission: Mapping[str, float] = field(default_factory=dict)
+
+
+_ACTIVE_EXTRAS: dict[str, object] = {"engine_deck": DEFAULT_ENGINE_DECK, "mission": {}}
+_LISTENERS: list[Callable[[], None]] = []
+
+
+def current_airplane() -> Airplane:
+    """The airplane the tables describe now (Table 1's unless inside `configured`)."""
+    return Airplane(
+        design_ranges={n: (v.low, v.high) for n, v in DESIGN_VARIABLES.items()},
+        operating_ranges={n: (v.low, v.high) for n, v in OPERATING_VARIABLES.items()},
+        fixed={n: p.value for n, p in FIXED_PARAMETERS.items()},
+        baseline=dict(_BASELINE),
+        engine_deck=str(_ACTIVE_EXTRAS["engine_deck"]),
+        mission=dict(_ACTIVE_EXTRAS["mission"]),  # type: ignore[call-overload]
+    )
+
+
+def engine_deck() -> str:
+    """The active engine deck: an Aviary deck name or the path of a deck file."""
+    return str(_ACTIVE_EXTRAS["engine_deck"])
+
+
+def design_mission() -> dict[str, float]:
+    """The active design mission's fields (empty: physics.sizing.Mission's defaults)."""
+    return dict(_ACTIVE_EXTRAS["mission"])  # type: ignore[call-overload]
+
+
+def on_airplane_change(listener: Callable[[], None]) -> None:
+    """Call `listener` after every change of airplane: modules that derive a value from the
+    tables at import (a cached fuselage model, a cabin station) refresh it there."""
+    _LISTENERS.append(listener)
+
+
+def _install(airplane: Airplane) -> None:
+    """Write `airplane` into the module's tables in place, so that every importer sees it."""
+    for table, ranges in (
+        (DESIGN_VARIABLES, airplane.design_ranges),
+        (OPERATING_VARIABLES, airplane.operating_ranges),
+    ):
+        check_names(ranges, list(table), "variable", "airplane ranges")
+        for name, (low, high) in ranges.items():
+            table[name] = replace(table[name], low=float(low), high=float(high))
+    check_names(airplane.fixed, list(FIXED_PARAMETERS), "fixed parameter", "airplane")
+    for name, value in airplane.fixed.items():
+        FIXED_PARAMETERS[name] = replace(FIXED_PARAMETERS[name], value=float(value))
+    check_names(airplane.baseline, _DESIGN_NAMES, "design variable", "airplane baseline")
+    _BASELINE.update({name: float(value) for name, value in airplane.baseline.items()})
+    mach, altitude = OPERATING_VARIABLES["mach"], OPERATING_VARIABLES["altitude_ft"]
+    CASE_SAMPLING_BOUNDS["friction_drag"] = {
+        "mach": (max(FRICTION_MIN_MACH, mach.low), mach.high),
+        "altitude_ft": (altitude.low, altitude.high),
+    }
+    _ACTIVE_EXTRAS["engine_deck"] = airplane.engine_deck
+    _ACTIVE_EXTRAS["mission"] = dict(airplane.mission)
+    for listener in _LISTENERS:
+        listener()
+
+
+@contextmanager
+def configured(airplane: Airplane) -> Iterator[Airplane]:
+    """Describe `airplane` for the duration of the block (ranges, fixed values, baseline, deck,
+    mission), then restore the previous one, also when the block raises."""
+    previous = current_airplane()
+    _install(airplane)
+    try:
+        yield airplane
+    finally:
+        _install(previous)

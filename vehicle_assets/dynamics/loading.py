@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from vehicle_assets import design_space
 from vehicle_assets.design_space import DesignSpaceError, fixed
 from vehicle_assets.physics import mass_properties
 from vehicle_assets.units import G_FPS2
@@ -58,6 +59,16 @@ LOAD_X_FT = mass_properties.CABIN_START_FRACTION_OF_NOSE * fixed(
 ) + 0.5 * mass_properties.cabin_length_ft(fixed("fuselage_length_ft"))
 """x of the load's centroid as laid out, ft aft of the nose: the middle of the passenger cabin of
 mass_properties.transport_layout (53.75 ft of the 125 ft fuselage)."""
+
+
+def _follow_airplane() -> None:
+    global LOAD_X_FT
+    LOAD_X_FT = mass_properties.CABIN_START_FRACTION_OF_NOSE * fixed(
+        "fuselage_nose_length_ft"
+    ) + 0.5 * mass_properties.cabin_length_ft(fixed("fuselage_length_ft"))
+
+
+design_space.on_airplane_change(_follow_airplane)
 
 LOAD_Z_FT = 1.0
 """z of the load's centroid, ft above the fuselage axis: the cabin's seated height in

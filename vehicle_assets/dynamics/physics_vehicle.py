@@ -46,7 +46,7 @@ from vehicle_assets.dynamics.vehicle import (
 )
 from vehicle_assets.physics import aero, friction, sizing
 from vehicle_assets.physics.drag_allowance import DYNAMICS_DRAG_ALLOWANCE_CD
-from vehicle_assets.physics.propulsion import EngineDeck
+from vehicle_assets.physics.propulsion import airplane_deck
 
 ENGINE_DECK = "turbofan_28k"
 """The deck the sizing's mission flies and the thrust networks were trained on."""
@@ -363,9 +363,9 @@ def physics_vehicle_batch(
     CG as laid out by the sizing) as there; fuel_remaining: the share of the design mission fuel
     on board (weight = gross - (1 - fuel_remaining) fuel; inertias at design gross weight, as the
     network-backed vehicle's). sized: size_batch's result for these designs (default: sized
-    here, once); deck: the EngineDeck (default ENGINE_DECK); mesh: the lattice mesh (default
-    aero.DEFAULT_MESH, what the networks learnt). A design whose sizing does not close is kept,
-    and trim_batch reports the sizing's reason.
+    here, once); deck: the EngineDeck (default the airplane's, airplane_deck()); mesh: the
+    lattice mesh (default aero.DEFAULT_MESH, what the networks learnt). A design whose sizing
+    does not close is kept, and trim_batch reports the sizing's reason.
     """
     design_space.validate({"flap_deg": flap_deg}, required=["flap_deg"])
     if not (isinstance(fuel_remaining, int | float) and 0.0 <= fuel_remaining <= 1.0):
@@ -382,7 +382,7 @@ def physics_vehicle_batch(
     sized = sizing.size_batch(designs) if sized is None else sized.reset_index(drop=True)
     if len(sized) != n:
         raise ValueError(f"sized has {len(sized)} rows for {n} designs")
-    sources = PhysicsSources(designs, sized, deck or EngineDeck.load(ENGINE_DECK), mesh)
+    sources = PhysicsSources(designs, sized, deck or airplane_deck(), mesh)
     failed = _sizing_reasons(sized)
     sources.set_permanent_failures(failed)
 

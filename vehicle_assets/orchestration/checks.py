@@ -6,6 +6,7 @@ from dagster import AssetCheckResult, AssetChecksDefinition, AssetCheckSeverity,
 
 from vehicle_assets import design_space
 from vehicle_assets.metamodels.outputs import AERO_OUTPUTS, OUTPUTS
+from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.resources import ScaleResource
 
 MAX_FAILED_FRACTION = 0.10
@@ -44,7 +45,9 @@ def _failed_fraction_check(asset_name: str) -> AssetChecksDefinition:
     asset="engine_deck",
     description="The deck covers the operating envelope: Mach 0-0.9 and 0-43,000 ft.",
 )
-def engine_deck_covers_envelope(engine_deck: pd.DataFrame) -> AssetCheckResult:
+def engine_deck_covers_envelope(
+    engine_deck: pd.DataFrame, aircraft: AircraftResource
+) -> AssetCheckResult:
     mach = design_space.OPERATING_VARIABLES["mach"]
     altitude = design_space.OPERATING_VARIABLES["altitude_ft"]
     covered = {

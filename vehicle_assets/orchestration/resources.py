@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, TypeVar
 
 from dagster import ConfigurableResource
 
+from vehicle_assets import aircraft
 from vehicle_assets.orchestration.home import mlflow_artifact_dir, mlflow_tracking_uri
 from vehicle_assets.orchestration.scale import ScaleProfile, profile
 
@@ -113,4 +114,6 @@ class ScaleResource(ConfigurableResource):
     profile_name: str = "paper"
 
     def profile(self) -> ScaleProfile:
-        return profile(self.profile_name)
+        """The named profile with the run's airplane's sample sizes (`aircraft.active()`: the
+        `aircraft` resource applies the config in the steps that depend on it)."""
+        return aircraft.active().scaled(profile(self.profile_name))

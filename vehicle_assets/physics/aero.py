@@ -243,6 +243,9 @@ def _fuselage_model() -> dict:
     }
 
 
+design_space.on_airplane_change(_fuselage_model.cache_clear)
+
+
 # USAF DATCOM (1978) charts of section 5.3.1.1 for a single vertical panel on a body, as digitised
 # by G. Greiner (Embry-Riddle) for Digital-DATCOM-style estimates; linear interpolation between
 # the points. Two independent digitisations of Fig. 5.3.1.1-22A agree within 0.02 (the reading

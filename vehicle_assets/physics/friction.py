@@ -44,6 +44,14 @@ ALTITUDE_RANGE_FT = (BOTTOM_FT, design_space.OPERATING_VARIABLES["altitude_ft"].
 central difference about a sea-level point steps a millifoot below it), to the operating
 range's top."""
 
+
+def _follow_airplane() -> None:
+    global ALTITUDE_RANGE_FT
+    ALTITUDE_RANGE_FT = (BOTTOM_FT, design_space.OPERATING_VARIABLES["altitude_ft"].high)
+
+
+design_space.on_airplane_change(_follow_airplane)
+
 COMPONENTS = ("wing", "htail", "vtail", "fuselage", "nacelles")
 DEFAULT_TRANSITION: dict[str, float] = {name: 0.0 for name in COMPONENTS}
 CONDITION_NAMES = ("mach", "altitude_ft")

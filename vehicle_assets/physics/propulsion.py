@@ -520,3 +520,18 @@ class EngineDeck:
             lo = np.where(above, lo, mid)
         result = 0.5 * (lo + hi)
         return np.where((f >= idle) & (f <= full), result, np.nan)[()]
+
+
+def airplane_deck() -> EngineDeck:
+    """The active airplane's deck (design_space.engine_deck()): an Aviary deck by name, or a deck
+    file in Aviary's CSV format by path."""
+    name = design_space.engine_deck()
+    if name in available_decks():
+        return EngineDeck.load(name)
+    path = Path(name)
+    if not path.is_file():
+        raise EngineDeckError(
+            f"engine_deck = {name!r} is neither an Aviary deck ({', '.join(available_decks())}) "
+            "nor an existing deck file"
+        )
+    return EngineDeck.from_file(path, name=path.stem)

@@ -48,7 +48,7 @@ from vehicle_assets.physics.drag_allowance import (
     SIZING_DRAG_ALLOWANCE_CD,
     SIZING_DRAG_ALLOWANCE_FRACTION,
 )
-from vehicle_assets.physics.propulsion import EngineDeck
+from vehicle_assets.physics.propulsion import EngineDeck, airplane_deck
 
 POLAR_MACH = (0.3, 0.55, 0.78)
 POLAR_MESH = {"wing": (13, 2), "htail": (8, 2), "vtail": (4, 2)}
@@ -215,6 +215,7 @@ def _flops_model(mission: Mission) -> _sizing_flops.FlopsWeights:
         mission.payload_per_passenger_lb,
         mission.range_nmi,
         mission.cruise_mach,
+        *(fixed(name) for name in _FLOPS_FIXED),
     )
     length = fixed("fuselage_length_ft")
     return _sizing_flops.weights_model(
@@ -236,15 +237,33 @@ def _flops_model(mission: Mission) -> _sizing_flops.FlopsWeights:
     )
 
 
+_FLOPS_FIXED = (
+    "fuselage_length_ft",
+    "fuselage_diameter_ft",
+    "nacelle_length_ft",
+    "nacelle_diameter_ft",
+    "engines",
+    "nacelle_eta",
+)
+"""The fixed parameters the FLOPS model is set up with (part of its cache key)."""
+
 _DECK_LOCK = threading.Lock()
-_DECK: list = []
+_DECK: dict[str, EngineDeck] = {}
 
 
-def _deck():
+def _deck() -> EngineDeck:
+    """The active airplane's engine deck (design_space.engine_deck()), read once per process."""
     with _DECK_LOCK:
-        if not _DECK:
-            _DECK.append(EngineDeck.load("turbofan_28k"))
-        return _DECK[0]
+        name = design_space.engine_deck()
+        if name not in _DECK:
+            _DECK[name] = airplane_deck()
+        return _DECK[name]
+
+
+def default_mission() -> Mission:
+    """The active airplane's design mission (design_space.design_mission(); Table 1's airplane:
+    Mission())."""
+    return Mission(**design_space.design_mission())
 
 
 def flops_inputs(planform: pd.DataFrame, row: int) -> dict[str, tuple[float, str]]:
@@ -539,9 +558,10 @@ def _size_closed(designs, planform, polar, mission: Mission) -> pd.DataFrame:
     return pd.DataFrame(out)[RESULT_COLUMNS]
 
 
-def _size_chunk(args: tuple[pd.DataFrame, dict]) -> pd.DataFrame:
-    designs, mission_fields = args
-    return _size_valid(designs, Mission(**mission_fields))
+def _size_chunk(args: tuple[pd.DataFrame, dict, design_space.Airplane]) -> pd.DataFrame:
+    designs, mission_fields, airplane = args
+    with design_space.configured(airplane):  # a spawned worker starts on Table 1's airplane
+        return _size_valid(designs, Mission(**mission_fields))
 
 
 def size_batch(
@@ -556,7 +576,7 @@ def size_batch(
     machine one process already sizes 1,500 cases in about 30 s, and the pool gains nothing).
     """
     design_space.check_columns(designs, "designs")
-    mission = (mission or Mission()).validated()
+    mission = (mission or default_mission()).validated()
     frame = designs.reset_index(drop=True)
     reasons = design_space.check_frame(frame, DESIGN_NAMES).to_numpy(object)
     ok = np.flatnonzero(reasons == "")
@@ -575,7 +595,10 @@ def size_batch(
             import multiprocessing
 
             parts = np.array_split(np.arange(ok.size), workers)
-            jobs = [(chosen.iloc[p].reset_index(drop=True), asdict(mission)) for p in parts]
+            airplane = design_space.current_airplane()
+            jobs = [
+                (chosen.iloc[p].reset_index(drop=True), asdict(mission), airplane) for p in parts
+            ]
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(workers, mp_context=context) as pool:
                 sized = pd.concat(list(pool.map(_size_chunk, jobs)), ignore_index=True)
@@ -629,7 +652,7 @@ def mass_state(
 ) -> dict[str, float]:
     """Weight, CG and inertias of a sized design (`result` from `size`) at another loading: a
     share of its payload and of its mission fuel on board (1, 1: design gross weight)."""
-    mission = (mission or Mission()).validated()
+    mission = (mission or default_mission()).validated()
     checked = design_space.validate(design)
     if not (0.0 <= payload_fraction <= 1.0 and 0.0 <= fuel_fraction <= 1.0):
         raise DesignSpaceError(

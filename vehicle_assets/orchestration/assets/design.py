@@ -4,57 +4,76 @@ import pandas as pd
 from dagster import AssetExecutionContext, asset
 
 from vehicle_assets import design_space
+from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.resources import ScaleResource
 from vehicle_assets.orchestration.seeds import CASE_SEEDS
-from vehicle_assets.physics.propulsion import EngineDeck
+from vehicle_assets.physics.propulsion import airplane_deck
 
 
-def _cases(context: AssetExecutionContext, kind: str, n: int) -> pd.DataFrame:
+def _cases(
+    context: AssetExecutionContext, aircraft: AircraftResource, kind: str, n: int
+) -> pd.DataFrame:
     frame = design_space.sample_cases(kind, n, method="random", seed=CASE_SEEDS[kind])
     context.add_output_metadata(
-        {"cases": n, "varied": ", ".join(design_space.CASE_VARIABLES[kind]), "method": "random"}
+        {
+            "cases": n,
+            "varied": ", ".join(design_space.CASE_VARIABLES[kind]),
+            "method": "random",
+            **aircraft.metadata(),
+        }
     )
     return frame
 
 
 @asset(group_name="design")
-def longitudinal_aero_cases(context: AssetExecutionContext, scale: ScaleResource) -> pd.DataFrame:
+def longitudinal_aero_cases(
+    context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
+) -> pd.DataFrame:
     """Random configurations and conditions for CL, CDi and Cm (Table 1's 14 variables + q_hat)."""
-    return _cases(context, "longitudinal_aero", scale.profile().aero_cases)
+    return _cases(context, aircraft, "longitudinal_aero", scale.profile().aero_cases)
 
 
 @asset(group_name="design")
-def lateral_aero_cases(context: AssetExecutionContext, scale: ScaleResource) -> pd.DataFrame:
+def lateral_aero_cases(
+    context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
+) -> pd.DataFrame:
     """Random configurations and conditions for CY, Cl and Cn (Table 1's lateral set + rates)."""
-    return _cases(context, "lateral_aero", scale.profile().aero_cases)
+    return _cases(context, aircraft, "lateral_aero", scale.profile().aero_cases)
 
 
 @asset(group_name="design")
-def friction_drag_cases(context: AssetExecutionContext, scale: ScaleResource) -> pd.DataFrame:
+def friction_drag_cases(
+    context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
+) -> pd.DataFrame:
     """Random configurations, Mach (from 0.1) and altitude for CDf."""
-    return _cases(context, "friction_drag", scale.profile().friction_cases)
+    return _cases(context, aircraft, "friction_drag", scale.profile().friction_cases)
 
 
 @asset(group_name="design")
-def sizing_cases(context: AssetExecutionContext, scale: ScaleResource) -> pd.DataFrame:
+def sizing_cases(
+    context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
+) -> pd.DataFrame:
     """Random configurations for the FLOPS-role sizing (weights, CG, inertias)."""
-    return _cases(context, "sizing", scale.profile().sizing_cases)
+    return _cases(context, aircraft, "sizing", scale.profile().sizing_cases)
 
 
 @asset(group_name="design")
-def propulsion_cases(context: AssetExecutionContext, scale: ScaleResource) -> pd.DataFrame:
+def propulsion_cases(
+    context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
+) -> pd.DataFrame:
     """Random Mach, altitude and throttle points inside the engine deck's envelope.
 
     The deck has data only in a band of altitudes at each Mach (no low-altitude points at high
     Mach), so altitude is drawn inside that band rather than over the whole box.
     """
     n = scale.profile().propulsion_cases
-    frame = EngineDeck.load("turbofan_28k").sample_envelope(n, seed=CASE_SEEDS["propulsion"])
+    frame = airplane_deck().sample_envelope(n, seed=CASE_SEEDS["propulsion"])
     context.add_output_metadata(
         {
             "cases": n,
             "varied": "mach, altitude_ft, throttle",
             "method": "random inside the deck envelope",
+            **aircraft.metadata(),
         }
     )
     return frame

@@ -4,12 +4,11 @@ import pandas as pd
 from dagster import AssetExecutionContext, MetadataValue, asset
 
 from vehicle_assets import design_space
+from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.plots import markdown_image, scatter_figure
 from vehicle_assets.orchestration.runs import RunSummary, design_and_condition, run_in_chunks
 from vehicle_assets.physics import aero, friction, sizing
-from vehicle_assets.physics.propulsion import EngineDeck
-
-ENGINE_DECK = "turbofan_28k"
+from vehicle_assets.physics.propulsion import airplane_deck
 
 
 def _record(
@@ -38,7 +37,9 @@ def _aero_evaluator(kind: str):
 
 @asset(group_name="disciplines")
 def longitudinal_aero_runs(
-    context: AssetExecutionContext, longitudinal_aero_cases: pd.DataFrame
+    context: AssetExecutionContext,
+    aircraft: AircraftResource,
+    longitudinal_aero_cases: pd.DataFrame,
 ) -> pd.DataFrame:
     """Vortex-lattice + vortex-lift + fuselage CL, CDi, Cm (HASC's role) for every case."""
     frame, summary = run_in_chunks(
@@ -51,7 +52,7 @@ def longitudinal_aero_runs(
 
 @asset(group_name="disciplines")
 def lateral_aero_runs(
-    context: AssetExecutionContext, lateral_aero_cases: pd.DataFrame
+    context: AssetExecutionContext, aircraft: AircraftResource, lateral_aero_cases: pd.DataFrame
 ) -> pd.DataFrame:
     """Vortex-lattice + fuselage CY, Cl, Cn (HASC's role) for every case."""
     frame, summary = run_in_chunks(
@@ -64,7 +65,7 @@ def lateral_aero_runs(
 
 @asset(group_name="disciplines")
 def friction_drag_runs(
-    context: AssetExecutionContext, friction_drag_cases: pd.DataFrame
+    context: AssetExecutionContext, aircraft: AircraftResource, friction_drag_cases: pd.DataFrame
 ) -> pd.DataFrame:
     """Component build-up friction and form drag CDf (BDAP's role) for every case."""
 
@@ -79,7 +80,9 @@ def friction_drag_runs(
 
 
 @asset(group_name="disciplines")
-def sizing_runs(context: AssetExecutionContext, sizing_cases: pd.DataFrame) -> pd.DataFrame:
+def sizing_runs(
+    context: AssetExecutionContext, aircraft: AircraftResource, sizing_cases: pd.DataFrame
+) -> pd.DataFrame:
     """FLOPS-equation weights closed on the design mission, CG and inertias (FLOPS's role)."""
 
     def evaluate(chunk: pd.DataFrame) -> pd.DataFrame:
@@ -97,22 +100,30 @@ def sizing_runs(context: AssetExecutionContext, sizing_cases: pd.DataFrame) -> p
 
 
 @asset(group_name="disciplines")
-def engine_deck(context: AssetExecutionContext) -> pd.DataFrame:
+def engine_deck(context: AssetExecutionContext, aircraft: AircraftResource) -> pd.DataFrame:
     """The FLOPS-derived turbofan deck shipped with NASA Aviary, as read by the project."""
-    deck = EngineDeck.load(ENGINE_DECK)
+    deck = airplane_deck()
     table = deck.table()
     context.add_output_metadata(
-        {"deck": ENGINE_DECK, "rows": len(table), "envelope": MetadataValue.json(deck.envelope)}
+        {
+            "deck": design_space.engine_deck(),
+            "rows": len(table),
+            "envelope": MetadataValue.json(deck.envelope),
+            **aircraft.metadata(),
+        }
     )
     return table
 
 
 @asset(group_name="disciplines")
 def propulsion_runs(
-    context: AssetExecutionContext, propulsion_cases: pd.DataFrame, engine_deck: pd.DataFrame
+    context: AssetExecutionContext,
+    aircraft: AircraftResource,
+    propulsion_cases: pd.DataFrame,
+    engine_deck: pd.DataFrame,
 ) -> pd.DataFrame:
     """Net thrust, fuel flow and TSFC of one engine at the sampled Mach, altitude and throttle."""
-    deck = EngineDeck.load(ENGINE_DECK)
+    deck = airplane_deck()
     frame, summary = run_in_chunks("propulsion_runs", propulsion_cases, deck.evaluate_batch)
     figure = scatter_figure(frame, "mach", "net_thrust_lbf", "altitude_ft", "Net thrust")
     _record(

@@ -14,6 +14,7 @@ from dagster import AssetExecutionContext, AssetKey, Config, MetadataValue, asse
 
 from vehicle_assets import design_space
 from vehicle_assets.metamodels.outputs import DYNAMICS_OUTPUTS
+from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.plots import markdown_image, new_figure
 from vehicle_assets.orchestration.registry import (
     champion_version,
@@ -37,7 +38,9 @@ class DesignSweepConfig(Config):
     description="The parametric nonlinear 6-DOF model x' = f(x, DS, OS, PV): which registered "
     "champion networks it is assembled from.",
 )
-def parametric_dynamic_model(context: AssetExecutionContext, mlflow: MLflowTracking) -> dict:
+def parametric_dynamic_model(
+    context: AssetExecutionContext, aircraft: AircraftResource, mlflow: MLflowTracking
+) -> dict:
     from vehicle_assets.dynamics.vehicle import ERROR_KEYS
 
     versions = {o: champion_version(mlflow, o) for o in DYNAMICS_OUTPUTS}
@@ -94,7 +97,10 @@ def _cell(value) -> str:
 
 @asset(group_name="dynamics")
 def baseline_handling_qualities(
-    context: AssetExecutionContext, mlflow: MLflowTracking, parametric_dynamic_model: dict
+    context: AssetExecutionContext,
+    aircraft: AircraftResource,
+    mlflow: MLflowTracking,
+    parametric_dynamic_model: dict,
 ) -> pd.DataFrame:
     """Trim, modes and MIL-F-8785C levels of the baseline at cruise (Mach 0.78, 35,000 ft,
     Category B) and approach (145 kt, sea level, flap 30 deg, Category C), nominal loading: one
@@ -166,6 +172,7 @@ def _bounds(levels: dict[int, tuple[float, float]]) -> list[float]:
 @asset(group_name="dynamics")
 def design_sweep_handling_qualities(
     context: AssetExecutionContext,
+    aircraft: AircraftResource,
     mlflow: MLflowTracking,
     scale: ScaleResource,
     config: DesignSweepConfig,
@@ -205,7 +212,10 @@ def design_sweep_handling_qualities(
 
 @asset(group_name="dynamics")
 def baseline_doublet_responses(
-    context: AssetExecutionContext, mlflow: MLflowTracking, parametric_dynamic_model: dict
+    context: AssetExecutionContext,
+    aircraft: AircraftResource,
+    mlflow: MLflowTracking,
+    parametric_dynamic_model: dict,
 ) -> pd.DataFrame:
     """Nonlinear responses of the baseline at cruise to elevator, aileron and rudder doublets."""
     from vehicle_assets.dynamics.analysis import CRUISE, baseline_point

@@ -14,6 +14,7 @@ from dagster import AssetExecutionContext, AssetIn, AssetsDefinition, MetadataVa
 
 from vehicle_assets.metamodels.datasets import SPLIT, build_training_set, input_names
 from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, OUTPUTS
+from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.concurrency import share_cores
 from vehicle_assets.orchestration.resources import MLflowTracking, ScaleResource
 from vehicle_assets.orchestration.scale import ScaleProfile
@@ -40,7 +41,12 @@ def _training_set_asset(output: str) -> AssetsDefinition:
         description=f"Inputs and {source.column} of the valid cases of {source.run}, split as "
         "the paper (first cases train, last cases validate).",
     )
-    def training_set(context: AssetExecutionContext, scale: ScaleResource, run: pd.DataFrame):
+    def training_set(
+        context: AssetExecutionContext,
+        aircraft: AircraftResource,
+        scale: ScaleResource,
+        run: pd.DataFrame,
+    ):
         usable = int(run["valid"].astype(bool).sum())
         train, validation = split_sizes(output, scale.profile(), usable)
         frame = build_training_set(output, run, train, validation)

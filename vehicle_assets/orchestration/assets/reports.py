@@ -23,6 +23,7 @@ from vehicle_assets.metamodels.error_model import (
     fit_metamodel_error,
     split_conformal,
 )
+from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.plots import markdown_image, markdown_table
 from vehicle_assets.orchestration.registry import (
     load_ensemble,
@@ -50,7 +51,9 @@ ENSEMBLE_OUTPUTS = ("CL", "Cm", "CY", "Cl", "Cn")
         "parametric_dynamic_model": AssetIn("parametric_dynamic_model"),
     },
 )
-def error_models(context: AssetExecutionContext, mlflow: MLflowTracking, **inputs) -> dict:
+def error_models(
+    context: AssetExecutionContext, aircraft: AircraftResource, mlflow: MLflowTracking, **inputs
+) -> dict:
     """eps_metamodel of every output fitted to its champion's validation residuals (normal, with
     normality measures and the paper's Figure 10), eps_model's stated fidelity assumption, and a
     split-conformal 90 % interval as the distribution-free alternative. The champions are the
@@ -103,6 +106,7 @@ def error_models(context: AssetExecutionContext, mlflow: MLflowTracking, **input
 @asset(group_name="reports")
 def baseline_study_setups(
     context: AssetExecutionContext,
+    aircraft: AircraftResource,
     mlflow: MLflowTracking,
     error_models: dict,
     parametric_dynamic_model: dict,
@@ -136,6 +140,7 @@ def _study_setups(stored: dict) -> dict:
 @asset(group_name="reports")
 def handling_quality_report(
     context: AssetExecutionContext,
+    aircraft: AircraftResource,
     mlflow: MLflowTracking,
     scale: ScaleResource,
     baseline_study_setups: dict,
@@ -196,6 +201,7 @@ def handling_quality_report(
 @asset(group_name="reports")
 def level1_probability_maps(
     context: AssetExecutionContext,
+    aircraft: AircraftResource,
     mlflow: MLflowTracking,
     scale: ScaleResource,
     baseline_study_setups: dict,
@@ -233,6 +239,7 @@ def level1_probability_maps(
 @asset(group_name="reports")
 def tail_sizing_study(
     context: AssetExecutionContext,
+    aircraft: AircraftResource,
     mlflow: MLflowTracking,
     scale: ScaleResource,
     baseline_study_setups: dict,

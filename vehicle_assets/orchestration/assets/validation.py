@@ -18,6 +18,7 @@ import pandas as pd
 from dagster import AssetExecutionContext, Config, MetadataValue, asset
 
 from vehicle_assets import design_space
+from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.plots import markdown_image, png_bytes
 from vehicle_assets.orchestration.registry import load_recorded_networks, registered_name
 from vehicle_assets.orchestration.resources import (
@@ -232,6 +233,7 @@ def _markdown(summary: Mapping[str, dict]) -> str:
 @asset(group_name="dynamics")
 def dynamic_model_validation(
     context: AssetExecutionContext,
+    aircraft: AircraftResource,
     mlflow: MLflowTracking,
     scale: ScaleResource,
     config: ValidationConfig,

@@ -1,6 +1,7 @@
 """Your own aircraft from a TOML file: Table 1 is the shipped default, configs reach the design
 space, bad configs are refused before anything runs, and an A320-class example builds."""
 
+import os
 from dataclasses import asdict
 from pathlib import Path
 
@@ -12,6 +13,7 @@ from vehicle_assets.orchestration.aircraft import (
     AircraftResource,
     combined_code_version,
     config_code_version,
+    config_from,
 )
 from vehicle_assets.orchestration.resources import ScaleResource
 from vehicle_assets.orchestration.scale import PROFILES
@@ -192,3 +194,41 @@ def test_the_a320_example_reaches_sampling_sizing_and_a_network(tmp_path, monkey
     assert np.all(np.abs(a320_fuselage / table1["fuselage_weight_lb"].to_numpy() - 1) > 1e-3)
     network = result.output_for_node("network_empty_weight")
     assert network
+
+
+def test_rebuild_config_points_the_run_at_the_checked_file(tmp_path, monkeypatch):
+    seen = {}
+    monkeypatch.setenv("VEHICLE_ASSETS_CONFIG", "")  # restored (removed) after the test
+    monkeypatch.setattr(cli, "rebuild", lambda job, scale: seen.update(job=job, scale=scale) or 0)
+    assert cli.main(["rebuild", "--scale", "smoke", "--config", str(A320)]) == 0
+    assert seen == {"job": "full_rebuild", "scale": "smoke"}
+    assert os.environ["VEHICLE_ASSETS_CONFIG"] == str(A320.resolve())
+    assert config_from().digest == aircraft.load(A320).digest
+
+
+def test_a_bad_run_config_fails_before_any_asset_runs_and_leaves_the_state_alone(tmp_path):
+    from dagster import DagsterInstance, materialize
+
+    from vehicle_assets.orchestration.assets import design
+    from vehicle_assets.orchestration.io_managers import AssetStorage
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[fixed]\nfuselage_length_ft = -1.0\n")
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "sizing_cases.parquet").write_bytes(b"an existing state's value")
+    with DagsterInstance.ephemeral() as instance:
+        result = materialize(
+            [design.sizing_cases],
+            instance=instance,
+            resources={
+                "io_manager": AssetStorage(base_dir=str(data)),
+                "scale": ScaleResource(profile_name="smoke"),
+                "aircraft": AircraftResource(path=str(bad)),
+            },
+            raise_on_error=False,
+        )
+    assert not result.success
+    failures = [e for e in result.all_events if e.is_failure]
+    assert any("fixed.fuselage_length_ft = -1" in str(e.event_specific_data) for e in failures)
+    assert (data / "sizing_cases.parquet").read_bytes() == b"an existing state's value"

@@ -135,8 +135,7 @@ class AircraftConfig:
         return merged
 
 
-_TABLE1 = design_space.current_airplane()
-"""Table 1's airplane as the design space describes it at import (before any `applied`)."""
+_TABLE1 = design_space.TABLE1_AIRPLANE
 
 
 def _default_mission() -> dict[str, float]:

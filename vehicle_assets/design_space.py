@@ -541,6 +541,10 @@ def current_airplane() -> Airplane:
     )
 
 
+TABLE1_AIRPLANE = current_airplane()
+"""Table 1's airplane, as the tables say it at import (before any `configured`)."""
+
+
 def engine_deck() -> str:
     """The active engine deck: an Aviary deck name or the path of a deck file."""
     return str(_ACTIVE_EXTRAS["engine_deck"])

@@ -20,6 +20,7 @@ from vehicle_assets.dynamics.analysis import FlightCondition, baseline_point, mi
 from vehicle_assets.metamodels.error_model import combined_error_spec
 from vehicle_assets.metamodels.outputs import ERROR_OUTPUTS
 from vehicle_assets.physics import geometry
+from vehicle_assets.uncertainty.calibration import MetricErrorModel
 from vehicle_assets.uncertainty.distributions import (
     joint_distribution,
     operational_uncertainty_spec,
@@ -27,6 +28,7 @@ from vehicle_assets.uncertainty.distributions import (
 )
 from vehicle_assets.uncertainty.hq_metrics import mil_f_8785c_levels
 from vehicle_assets.uncertainty.report import probabilistic_hq_report
+from vehicle_assets.uncertainty.report.build import NO_METRIC_ERROR
 from vehicle_assets.uncertainty.tail_sizing import level1_probability, smallest_tail_scale
 from vehicle_assets.uncertainty.vehicle_metrics import (
     parametric_metric_function,
@@ -49,7 +51,8 @@ TAIL_SIZING_TARGET = 0.95
 
 @dataclass(frozen=True)
 class StudySetup:
-    """A design at a flight condition with the distribution of its Eq. 3 and operational errors."""
+    """A design at a flight condition with the distribution of its Eq. 3 and operational errors,
+    and the calibrated metric error of the condition (MetricErrorModel.as_dict; None: none)."""
 
     design: dict[str, float]
     condition: FlightCondition
@@ -57,17 +60,24 @@ class StudySetup:
     distribution: Any
     nominal: dict[str, float]
     weight_factor: float
+    metric_error: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready: the design, the condition's fields, the spec (in variable order), the
-        nominal outputs and the weight factor; the distribution is the spec's."""
+        nominal outputs, the weight factor and the metric error; the distribution is the
+        spec's."""
         return {
             "design": dict(self.design),
             "condition": asdict(self.condition),
             "spec": {name: list(entry) for name, entry in self.spec.items()},
             "nominal": dict(self.nominal),
             "weight_factor": self.weight_factor,
+            "metric_error": None if self.metric_error is None else dict(self.metric_error),
         }
+
+    def metric_error_model(self) -> MetricErrorModel | None:
+        """The calibrated metric error the studies add to each sample's metrics (None: none)."""
+        return None if self.metric_error is None else MetricErrorModel.from_dict(self.metric_error)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> StudySetup:
@@ -84,6 +94,7 @@ class StudySetup:
             distribution=joint_distribution(spec),
             nominal=dict(data["nominal"]),
             weight_factor=float(data["weight_factor"]),
+            metric_error=data.get("metric_error"),
         )
 
 
@@ -122,12 +133,22 @@ def study_setup(
     condition: Any,
     design: Mapping[str, float] | None = None,
     fidelity: Mapping[str, Any] | None = None,
+    metric_error: MetricErrorModel | None = None,
 ) -> StudySetup:
     """The joint distribution of a design at a condition: Eq. 3's eps_model + eps_metamodel for
-    each aerodynamic and thrust output, plus CG, weight and inertia uncertainty (operational).
+    each aerodynamic and thrust output, plus CG, weight and inertia uncertainty (operational),
+    and the condition's calibrated metric error (None: Eq. 3 alone).
 
     The weight factor is centred on the condition's mission state (fuel burned) with a 3 % spread.
+    The Eq. 3 offsets stay beside the calibrated error: eps_model (the disciplinary models against
+    reality) is what the physics-backed vehicle cannot measure, and eps_metamodel's offsets move
+    the trim; that they also move the modes a little is counted twice, on the safe side.
     """
+    if metric_error is not None and metric_error.condition != condition.name:
+        raise ValueError(
+            f"metric_error is calibrated at {metric_error.condition!r}, the setup's condition "
+            f"is {condition.name!r}"
+        )
     design = dict(design or design_space.baseline())
     nominal = nominal_outputs(models, design, condition)
     errors = {k: v for k, v in metamodel_errors.items() if k in ERROR_OUTPUTS}
@@ -144,7 +165,8 @@ def study_setup(
         factor - 5 * spread,
         factor + 5 * spread,
     )
-    return StudySetup(design, condition, spec, joint_distribution(spec), nominal, factor)
+    stored = None if metric_error is None else metric_error.as_dict()
+    return StudySetup(design, condition, spec, joint_distribution(spec), nominal, factor, stored)
 
 
 def metric_function(models: Mapping[str, Any], setup: StudySetup, design=None):
@@ -169,11 +191,14 @@ def handling_quality_report(
     mc_samples: int,
     seed: int = 0,
     max_excluded_fraction: float = 0.5,
+    use_metric_error: bool = True,
 ):
     """The probabilistic handling-quality report of the setup's design at its condition.
 
     Samples that cannot be trimmed are kept and counted by reason in the report; past
-    `max_excluded_fraction` of them the report refuses to stand (NonFiniteOutputError).
+    `max_excluded_fraction` of them the report refuses to stand (NonFiniteOutputError). With the
+    setup's calibrated metric error (and `use_metric_error`) each sample's metrics get it before
+    their Levels are rated; the report keeps the Levels without it beside (before and after).
     """
     condition = setup.condition
     return probabilistic_hq_report(
@@ -187,6 +212,7 @@ def handling_quality_report(
         mc_samples=mc_samples,
         seed=seed,
         max_excluded_fraction=max_excluded_fraction,
+        metric_error=setup.metric_error_model() if use_metric_error else None,
     )
 
 
@@ -236,13 +262,25 @@ def tail_criteria(tail: str) -> list[LevelEvent]:
 class TailMetrics:
     """The metrics of the same error draws for a design with a scaled tail, at the setup's
     loading with its CG scatter or at a fixed loading (a CG in fractions of the MAC, exactly
-    there), cached so that every criterion and every bisection step reuses what was computed."""
+    there), cached so that every criterion and every bisection step reuses what was computed.
+    With the setup's calibrated metric error (and `use_metric_error`) each draw's metrics get the
+    residuals of one drawn validation design, the same design for every tail and CG."""
 
-    def __init__(self, models, setup: StudySetup, samples: int, seed: int = 0):
+    def __init__(
+        self, models, setup: StudySetup, samples: int, seed: int = 0, use_metric_error: bool = True
+    ):
         self.models, self.setup = models, setup
         self.draws = draw_samples(setup, samples, seed)
         self.levels_fn = mil_f_8785c_levels(setup.condition.category)
+        self.metric_error = setup.metric_error_model() if use_metric_error else None
+        self.error_rows = (
+            None if self.metric_error is None else self.metric_error.draw_rows(samples, seed + 2)
+        )
         self._levels: dict[tuple, dict[str, np.ndarray]] = {}
+
+    def describe_error(self) -> str:
+        """The error model the Levels are rated with."""
+        return NO_METRIC_ERROR if self.metric_error is None else self.metric_error.describe()
 
     def levels(self, design: Mapping[str, float], cg_fraction_mac: float | None) -> dict:
         """Levels per draw; cg_fraction_mac None: the setup's loading with the drawn CG scatter;
@@ -256,6 +294,8 @@ class TailMetrics:
                 condition = replace(setup.condition, cg_fraction_mac=float(cg_fraction_mac))
                 setup = replace(setup, condition=condition)
             metrics = metric_function(self.models, setup, dict(design))(inputs)
+            if self.metric_error is not None:
+                metrics = self.metric_error.apply(metrics, rows=self.error_rows)
             self._levels[key] = levels_with_failures(self.levels_fn, metrics)
         return self._levels[key]
 
@@ -277,11 +317,13 @@ def level1_probability_map(
     points: int,
     samples: int,
     seed: int = 0,
+    use_metric_error: bool = True,
 ) -> pd.DataFrame:
     """P(each tail criterion) over the tail's span x root-chord slice of the design space, the
-    rest of the design fixed: one row per (criterion, span, root chord)."""
+    rest of the design fixed: one row per (criterion, span, root chord); the setup's calibrated
+    metric error added to the metrics (unless not `use_metric_error`)."""
     span, chord = f"{tail}_span_ft", f"{tail}_root_chord_ft"
-    evaluator = TailMetrics(models, setup, samples, seed)
+    evaluator = TailMetrics(models, setup, samples, seed, use_metric_error)
     x_var, y_var = design_space.DESIGN_VARIABLES[span], design_space.DESIGN_VARIABLES[chord]
     rows = []
     for x in np.linspace(x_var.low, x_var.high, points):
@@ -331,13 +373,16 @@ def tail_sizing(
     samples: int,
     grid: int,
     seed: int = 0,
+    use_metric_error: bool = True,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The smallest tail (area scale at constant aspect ratio and taper, inside Table 1) whose
     probability of each criterion reaches `target` at every CG of the loading range
     (CG_RANGE_MAC, each flown as a loading): a JSON-ready summary per criterion with the tail's
-    area and volume coefficient, and the TailSizingResult per criterion (for its figure)."""
+    area and volume coefficient, and the TailSizingResult per criterion (for its figure). The
+    Levels are rated with the setup's calibrated metric error (unless not `use_metric_error`);
+    the summary's `error_model` says which."""
     cg_values = [float(fraction) for fraction in CG_RANGE_MAC]
-    evaluator = TailMetrics(models, setup, samples, seed)
+    evaluator = TailMetrics(models, setup, samples, seed, use_metric_error)
     bounds = tail_scale_bounds(setup.design, tail)
 
     def sized(scale: float) -> dict[str, float] | None:
@@ -386,6 +431,7 @@ def tail_sizing(
         "baseline_area_ft2": float(baseline_planform[f"{tail}_area_ft2"]),
         "baseline_volume": float(geometry.tail_volumes(setup.design)[f"{tail}_volume"]),
         "samples": samples,
+        "error_model": evaluator.describe_error(),
         "criteria": summaries,
     }
     return summary, results

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
@@ -28,6 +28,17 @@ from vehicle_assets.uncertainty.report.tables import (
     sobol_tables,
 )
 
+NO_METRIC_ERROR = "Eq. 3 coefficient offsets only (no calibrated metric error)"
+
+
+class MetricError(Protocol):
+    """An error added to the metric samples before their Levels are rated (e.g.
+    uncertainty.calibration.MetricErrorModel)."""
+
+    def apply(self, metrics: pd.DataFrame, seed: int | None = None) -> pd.DataFrame: ...
+
+    def describe(self) -> str: ...
+
 
 def probabilistic_hq_report(
     metric_fn: Callable[[pd.DataFrame], pd.DataFrame],
@@ -46,6 +57,7 @@ def probabilistic_hq_report(
     confidence: float = 0.95,
     strict: bool = False,
     figures: bool = True,
+    metric_error: MetricError | None = None,
     **propagate_options: Any,
 ) -> HQReport:
     """PCE per metric, Sobol indices, Level probabilities (MC and PCE) and a Markdown report.
@@ -53,6 +65,13 @@ def probabilistic_hq_report(
     Writes report.md, moments.csv, level_probabilities.csv, sobol_first.csv, sobol_total.csv,
     samples.parquet (every Monte Carlo sample, failed ones with their reason) and the figures
     into ``output_dir`` when given. ``category`` ("B"/"C") chooses the limits drawn on figures.
+
+    ``metric_error``: a calibrated error of the metrics (MetricError), added to every Monte Carlo
+    and surrogate sample's metrics before their Levels are rated; the Level tables are then the
+    calibrated ones, ``level_probabilities_mc_uncalibrated`` keeps the Levels of the metrics
+    without it (Eq. 3 alone), and the samples carry both (``calibrated_<metric>``,
+    ``uncalibrated_level_<mode>``). The expansion, moments and Sobol indices are the metrics'
+    without it (the error is independent of the inputs and added after).
     """
     names = distribution_names(distribution) or tuple(f"x{i}" for i in range(len(distribution)))
     category_limits(category)  # an unknown category fails here, before the propagation
@@ -74,10 +93,19 @@ def probabilistic_hq_report(
     )
     mc_eval = result.monte_carlo.evaluation
     mc_metrics = pd.DataFrame(mc_eval.outputs, columns=list(result.output_names))
-    mc_levels = levels_of_valid(levels_fn, mc_metrics, mc_eval.valid)
+    network_levels = levels_of_valid(levels_fn, mc_metrics, mc_eval.valid)
+    if metric_error is None:
+        rated_metrics, mc_levels, rating_fn = mc_metrics, network_levels, levels_fn
+    else:
+        rated_metrics = metric_error.apply(mc_metrics, seed=seed + 2)
+        mc_levels = levels_of_valid(levels_fn, rated_metrics, mc_eval.valid)
+
+        def rating_fn(frame: pd.DataFrame):
+            return levels_fn(metric_error.apply(frame, seed=seed + 3))
+
     table_mc = level_probabilities(mc_levels, confidence)
     table_pce, pce_metrics = surrogate_level_probabilities(
-        result, levels_fn, n=surrogate_samples, seed=seed + 1, confidence=confidence
+        result, rating_fn, n=surrogate_samples, seed=seed + 1, confidence=confidence
     )
     stored = sample_table(
         pd.DataFrame(mc_eval.inputs, columns=list(names)),
@@ -86,6 +114,13 @@ def probabilistic_hq_report(
         mc_eval.valid,
         mc_eval.reasons,
     )
+    uncalibrated = None
+    if metric_error is not None:
+        uncalibrated = level_probabilities(network_levels, confidence)
+        for column in mc_metrics.columns:
+            stored[f"calibrated_{column}"] = rated_metrics[column].to_numpy(float)
+        for mode, values in network_levels.items():
+            stored[f"uncalibrated_level_{mode}"] = values
     sobol_first, sobol_total = sobol_tables(result, names)
     report = HQReport(
         title=title,
@@ -101,6 +136,8 @@ def probabilistic_hq_report(
         excluded=result.excluded,
         markdown="",
         surrogate_samples=surrogate_samples,
+        error_model=NO_METRIC_ERROR if metric_error is None else metric_error.describe(),
+        level_probabilities_mc_uncalibrated=uncalibrated,
     )
     if figures:
         report.figures = report_figures(

@@ -27,6 +27,9 @@ def write_report(report: HQReport, output_dir: str | Path) -> dict[str, Path]:
     report.sobol_first.to_csv(files["sobol_first"])
     report.sobol_total.to_csv(files["sobol_total"])
     report.samples.to_parquet(files["samples"], index=False)
+    if report.level_probabilities_mc_uncalibrated is not None:
+        files["level_probabilities_uncalibrated"] = folder / "level_probabilities_uncalibrated.csv"
+        report.level_probabilities_mc_uncalibrated.to_csv(files["level_probabilities_uncalibrated"])
     for name, fig in report.figures.items():
         path = folder / f"{name}.png"
         fig.savefig(path, dpi=110)

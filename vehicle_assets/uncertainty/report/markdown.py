@@ -32,6 +32,29 @@ def markdown_table(frame: pd.DataFrame, digits: int = 4) -> str:
     return "\n".join(lines)
 
 
+def error_model_lines(report: HQReport) -> list[str]:
+    """The metamodel error model the Levels were rated with and, when a calibrated metric error
+    was added, P(Level) by Monte Carlo with it and without it (Eq. 3 alone)."""
+    lines = ["## Metamodel error model", "", f"Levels rated with: {report.error_model}.", ""]
+    before = report.level_probabilities_mc_uncalibrated
+    if before is not None:
+        after = report.level_probabilities_mc
+        columns = {
+            "p_level1": after["p_level1"],
+            "p_level1_uncalibrated": before["p_level1"].reindex(after.index),
+            "p_level_le2": after["p_level_le2"],
+            "p_level_le2_uncalibrated": before["p_level_le2"].reindex(after.index),
+        }
+        lines += [
+            "Monte Carlo P(Level) with the calibrated metric error and without it (the metrics "
+            "of Eq. 3's coefficient offsets alone):",
+            "",
+            markdown_table(pd.DataFrame(columns, index=after.index)),
+            "",
+        ]
+    return lines
+
+
 def render_markdown(report: HQReport, figure_names: list[str] | None = None) -> str:
     """The report page (figures referenced as ``<name>.png`` beside it)."""
     r = report.propagation
@@ -53,6 +76,7 @@ def render_markdown(report: HQReport, figure_names: list[str] | None = None) -> 
         + f"; criteria {c['criteria']}.",
         "",
     ]
+    lines += error_model_lines(report)
     lines += ["## Samples without a result", ""]
     if report.excluded:
         lines.append(

@@ -29,6 +29,8 @@ class HQReport:
     excluded: dict[str, int]
     markdown: str
     surrogate_samples: int = 0
+    error_model: str = ""
+    level_probabilities_mc_uncalibrated: pd.DataFrame | None = None
     files: dict[str, Path] = field(default_factory=dict)
     figures: dict[str, Any] = field(default_factory=dict)
 
@@ -38,8 +40,11 @@ class HQReport:
 
     def summary(self) -> dict[str, Any]:
         """Plain-Python digest (JSON-serialisable) for asset metadata: the propagation summary,
-        P(Level 1 / <=2 / <=3) per mode by MC (with intervals) and PCE, and the file paths."""
+        P(Level 1 / <=2 / <=3) per mode by MC (with intervals) and PCE (and by MC without the
+        calibrated metric error, `mc_uncalibrated`, when one was added), the error model the
+        Levels were rated with, and the file paths."""
         mc, pce = self.level_probabilities_mc, self.level_probabilities_pce
+        before = self.level_probabilities_mc_uncalibrated
         levels = {}
         for mode in mc.index:
             levels[mode] = {
@@ -51,11 +56,15 @@ class HQReport:
                 }
                 for col, _ in EVENTS
             }
+            if before is not None and mode in before.index:
+                for col, _ in EVENTS:
+                    levels[mode][col]["mc_uncalibrated"] = float(before.loc[mode, col])
             levels[mode]["n"] = int(mc.loc[mode, "n"])
             levels[mode]["n_excluded"] = int(mc.loc[mode, "n_excluded"])
         return {
             "title": self.title,
             "category": self.category,
+            "error_model": self.error_model,
             "propagation": self.propagation.summary(),
             "levels": levels,
             "files": {k: str(v) for k, v in self.files.items()},

@@ -1,0 +1,484 @@
+"""A metamodel error model on the modal metrics, calibrated against the physics-backed vehicle.
+
+Eq. 3's constant offsets on each coefficient hardly move the modes, which depend on the
+coefficients' derivatives (Cn_beta, Cl_beta, Cm_alpha, drag and thrust against speed). This model
+puts the error where it acts: on each handling-quality metric, fitted from the residuals of
+``dynamic_model_validation`` (the network-backed against the physics-backed vehicle on fresh
+designs), so that it carries every derivative error at once, in its net effect on the modes.
+
+Form (METRIC_ERROR_FORMS), per flight condition:
+
+- frequencies, CAP and the roll root: a relative error, physics = network * exp(e) (their
+  errors scale with the value; the log keeps the sign and the ratio positive);
+- damping ratios and the spiral root: an absolute error, physics = network + e (they cross
+  zero, where a relative error means nothing);
+- the joint draw is an empirical-residual bootstrap: each sample takes the whole residual
+  vector of one calibration design, which keeps the correlation between metrics (one Cn_beta
+  error moves the dutch-roll frequency and damping and the spiral together), the bias (a network
+  that is high on average is corrected toward the physics) and the residuals' shape (heavy tails,
+  not a normal), with no parameter fitted that K-fold would have to refit;
+- the 90 % interval of a metric is the split-conformal one of the same residuals (ranks
+  floor((n+1) a/2) and ceil((n+1)(1 - a/2)), Lei et al. 2018), which covers a new exchangeable
+  design with probability >= 1 - a; infinite where too few designs give the ranks.
+
+Homoscedastic in the transformed metric: with 60 designs a variance regression on a design
+feature would leave about 48 per fold to fit it, and the relative form already scales the
+frequencies' errors with the frequency.
+
+Coverage (`cross_validated_coverage`): the designs are split in K folds; each fold's intervals
+come from the residuals of the other folds, so no design's interval saw the design; the share of
+held-out designs whose physics-backed metric lies inside, per metric and condition, with its
+Clopper-Pearson interval. The roll and spiral time constants are -1/root, so their coverage is
+the roots'.
+
+Pure numpy/scipy/pandas: no Dagster, no MLflow, no torch.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from vehicle_assets.uncertainty.hq_metrics import METRIC_COLUMNS
+
+METRIC_ERROR_FORMS: dict[str, str] = {
+    "short_period_wn_rad_s": "relative",
+    "short_period_zeta": "absolute",
+    "short_period_cap_1_per_g_s2": "relative",
+    "phugoid_wn_rad_s": "relative",
+    "phugoid_zeta": "absolute",
+    "dutch_roll_wn_rad_s": "relative",
+    "dutch_roll_zeta": "absolute",
+    "roll_eigenvalue_real": "relative",
+    "spiral_eigenvalue_real": "absolute",
+}
+"""The error form of each handling-quality metric (hq_metrics.METRIC_COLUMNS, in its order)."""
+
+EQUIVALENT_METRICS = {
+    "roll_eigenvalue_real": "roll_time_constant_s",
+    "spiral_eigenvalue_real": "spiral_time_constant_s",
+}
+"""Validation metrics whose coverage is a root's: time constant = -1/root, monotone on each side
+of zero, so an interval of the root holds the physics exactly when its image holds the time
+constant."""
+
+INTERVAL_LEVEL = 0.90
+COVERAGE_TARGET = (0.80, 0.97)
+"""The held-out coverage of the 90 % intervals that issue 10 asks of every modal metric."""
+MIN_CALIBRATION_DESIGNS = 5
+"""Fewer complete designs than this at a condition give no calibrated model there."""
+DEFAULT_FOLDS = 5
+
+
+class CalibrationError(ValueError):
+    """Residuals or options that cannot define or check a calibrated metric error model."""
+
+
+def _check_level(level: float) -> float:
+    if not (isinstance(level, int | float) and 0.0 < level < 1.0):
+        raise CalibrationError(f"level = {level!r}; allowed: a number in (0, 1)")
+    return float(level)
+
+
+def transformed(values: np.ndarray, form: str) -> np.ndarray:
+    """The metric in the space its error adds in: log|x| (relative) or x (absolute)."""
+    values = np.asarray(values, dtype=float)
+    if form == "relative":
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.log(np.abs(values))
+    if form == "absolute":
+        return values
+    raise CalibrationError(f"form = {form!r}; allowed 'relative' or 'absolute'")
+
+
+def corrected(network: np.ndarray, error: np.ndarray, form: str) -> np.ndarray:
+    """network ⊕ error: network * exp(error) (relative) or network + error (absolute)."""
+    network = np.asarray(network, dtype=float)
+    if form == "relative":
+        return network * np.exp(error)
+    return network + error
+
+
+def metric_residuals(network: np.ndarray, physics: np.ndarray, form: str) -> np.ndarray:
+    """What turns the network's metric into the physics': log(physics/network) (relative; NaN
+    where the two differ in sign or either is zero) or physics - network (absolute)."""
+    network = np.asarray(network, dtype=float)
+    physics = np.asarray(physics, dtype=float)
+    if form == "relative":
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = physics / network
+            return np.where(ratio > 0, np.log(ratio), np.nan)
+    if form == "absolute":
+        return physics - network
+    raise CalibrationError(f"form = {form!r}; allowed 'relative' or 'absolute'")
+
+
+def residual_table(frame: pd.DataFrame, metrics: Sequence[str] = METRIC_COLUMNS) -> pd.DataFrame:
+    """Per design of a compare_vehicles frame (one condition): the residual of every metric
+    (metric_residuals, in METRIC_ERROR_FORMS) where both vehicles trimmed, NaN elsewhere; the
+    index is the frame's `design` column when it has one."""
+    unknown = [m for m in metrics if m not in METRIC_ERROR_FORMS]
+    if unknown:
+        raise CalibrationError(
+            f"metrics {unknown} have no error form; allowed {list(METRIC_ERROR_FORMS)}"
+        )
+    missing = [
+        f"{m}_{side}"
+        for m in metrics
+        for side in ("network", "physics")
+        if f"{m}_{side}" not in frame.columns
+    ]
+    if "valid" not in frame.columns:
+        missing.append("valid")
+    if missing:
+        raise CalibrationError(f"the validation frame lacks columns {missing}")
+    if "condition" in frame.columns and frame["condition"].nunique() > 1:
+        raise CalibrationError(
+            "residual_table takes one condition; the frame has "
+            f"{sorted(frame['condition'].unique())}"
+        )
+    both = frame["valid"].to_numpy(bool)
+    columns = {}
+    for m in metrics:
+        network = pd.to_numeric(frame[f"{m}_network"], errors="coerce").to_numpy(float)
+        physics = pd.to_numeric(frame[f"{m}_physics"], errors="coerce").to_numpy(float)
+        columns[m] = np.where(
+            both, metric_residuals(network, physics, METRIC_ERROR_FORMS[m]), np.nan
+        )
+    index = frame["design"].to_numpy() if "design" in frame.columns else np.arange(len(frame))
+    table = pd.DataFrame(columns, index=pd.Index(index, name="design"))
+    return table
+
+
+def conformal_ranks(n: int, level: float = INTERVAL_LEVEL) -> tuple[int, int]:
+    """The 1-based ranks (lower, upper) of n sorted residuals that bound a two-sided
+    split-conformal interval of coverage >= level; 0 or n + 1 where the bound is infinite."""
+    alpha = 1.0 - _check_level(level)
+    lower = int(math.floor((n + 1) * alpha / 2.0 + 1e-9))
+    upper = int(math.ceil((n + 1) * (1.0 - alpha / 2.0) - 1e-9))
+    return lower, min(upper, n + 1)
+
+
+def _bounds(residuals: np.ndarray, level: float) -> tuple[float, float]:
+    values = np.sort(residuals[np.isfinite(residuals)])
+    lower, upper = conformal_ranks(values.size, level)
+    low = float(values[lower - 1]) if lower >= 1 else -math.inf
+    high = float(values[upper - 1]) if upper <= values.size else math.inf
+    return low, high
+
+
+@dataclass(frozen=True)
+class MetricErrorModel:
+    """The calibrated metric error of the network-backed vehicle at one flight condition.
+
+    `residuals` (n designs x k metrics) are what turned each calibration design's network
+    metrics into its physics metrics (metric_residuals); a draw takes one design's whole row.
+    """
+
+    condition: str
+    metrics: tuple[str, ...]
+    residuals: np.ndarray
+    designs: tuple[int, ...]
+
+    def __post_init__(self):
+        residuals = np.asarray(self.residuals, dtype=float)
+        if residuals.ndim != 2 or residuals.shape[1] != len(self.metrics):
+            raise CalibrationError(
+                f"{self.condition}: residuals have shape {residuals.shape}; expected "
+                f"(designs, {len(self.metrics)}) for metrics {list(self.metrics)}"
+            )
+        if residuals.shape[0] < MIN_CALIBRATION_DESIGNS:
+            raise CalibrationError(
+                f"{self.condition}: {residuals.shape[0]} calibration designs; need at least "
+                f"{MIN_CALIBRATION_DESIGNS} trimmed by both vehicles with every metric finite"
+            )
+        if not np.isfinite(residuals).all():
+            raise CalibrationError(f"{self.condition}: residuals must all be finite")
+        if len(self.designs) != residuals.shape[0]:
+            raise CalibrationError(
+                f"{self.condition}: {len(self.designs)} design ids for {residuals.shape[0]} rows"
+            )
+        object.__setattr__(self, "residuals", residuals)
+
+    @property
+    def n(self) -> int:
+        return int(self.residuals.shape[0])
+
+    @property
+    def forms(self) -> tuple[str, ...]:
+        return tuple(METRIC_ERROR_FORMS[m] for m in self.metrics)
+
+    def describe(self) -> str:
+        """One sentence for the report: what the model is and what it was fitted on."""
+        return (
+            f"calibrated metric error ({self.condition}): empirical-residual bootstrap of "
+            f"{self.n} validation designs (network against physics), relative on frequencies, "
+            "CAP and the roll root, absolute on damping ratios and the spiral root; added to "
+            "each sample's metrics before Levels are rated, on top of Eq. 3's coefficient offsets"
+        )
+
+    def bounds(self, level: float = INTERVAL_LEVEL) -> pd.DataFrame:
+        """Per metric: the split-conformal lower and upper residual of the level's interval."""
+        rows = {m: _bounds(self.residuals[:, j], level) for j, m in enumerate(self.metrics)}
+        return pd.DataFrame.from_dict(rows, orient="index", columns=["low", "high"])
+
+    def interval(
+        self, network: pd.DataFrame, level: float = INTERVAL_LEVEL
+    ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """The level's interval of the physics metric given the network's, per metric present
+        in `network` (columns named as the metrics): (low, high) arrays."""
+        out = {}
+        bounds = self.bounds(level)
+        for m, form in zip(self.metrics, self.forms, strict=True):
+            if m not in network.columns:
+                continue
+            values = network[m].to_numpy(float)
+            low, high = bounds.loc[m, "low"], bounds.loc[m, "high"]
+            ends = np.stack([corrected(values, low, form), corrected(values, high, form)])
+            out[m] = (ends.min(axis=0), ends.max(axis=0))
+        return out
+
+    def draw_rows(self, samples: int, seed: int) -> np.ndarray:
+        """Which calibration design's residuals each of `samples` draws takes (uniform)."""
+        if not (isinstance(samples, int | np.integer) and samples >= 0):
+            raise CalibrationError(f"samples = {samples!r}; allowed an integer >= 0")
+        return np.random.default_rng(seed).integers(0, self.n, size=int(samples))
+
+    def apply(
+        self,
+        metrics: pd.DataFrame,
+        seed: int | None = None,
+        rows: np.ndarray | None = None,
+    ) -> pd.DataFrame:
+        """The metric frame with each row's metrics moved by one drawn design's residuals (the
+        same design for every metric of a row). `rows` fixes the draws (common random numbers,
+        one per row); else `seed` draws them. Columns the model does not know are kept."""
+        if rows is None:
+            if seed is None:
+                raise CalibrationError("apply needs a seed or the drawn rows")
+            rows = self.draw_rows(len(metrics), seed)
+        rows = np.asarray(rows, dtype=int)
+        if rows.shape != (len(metrics),):
+            raise CalibrationError(f"rows has shape {rows.shape}; expected ({len(metrics)},)")
+        out = metrics.copy()
+        for j, (m, form) in enumerate(zip(self.metrics, self.forms, strict=True)):
+            if m in out.columns:
+                values = out[m].to_numpy(float)
+                out[m] = corrected(values, self.residuals[rows, j], form)
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: condition, metrics, their forms, design ids and residual rows."""
+        return {
+            "condition": self.condition,
+            "metrics": list(self.metrics),
+            "forms": list(self.forms),
+            "designs": [int(d) for d in self.designs],
+            "residuals": self.residuals.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> MetricErrorModel:
+        """The model `as_dict` wrote (its stored forms must be METRIC_ERROR_FORMS')."""
+        metrics = tuple(data["metrics"])
+        forms = tuple(data.get("forms", ()))
+        expected = tuple(METRIC_ERROR_FORMS.get(m, "?") for m in metrics)
+        if forms != expected:
+            raise CalibrationError(
+                f"{data.get('condition', '?')}: stored forms {list(forms)} are not "
+                f"{list(expected)}, the forms of {list(metrics)}"
+            )
+        return cls(
+            condition=str(data["condition"]),
+            metrics=metrics,
+            residuals=np.asarray(data["residuals"], dtype=float).reshape(-1, len(metrics)),
+            designs=tuple(int(d) for d in data["designs"]),
+        )
+
+
+def complete_residuals(
+    frame: pd.DataFrame, metrics: Sequence[str] = METRIC_COLUMNS
+) -> pd.DataFrame:
+    """residual_table's designs with every metric's residual finite (what a joint draw needs)."""
+    table = residual_table(frame, metrics)
+    return table[np.isfinite(table.to_numpy(float)).all(axis=1)]
+
+
+def fit_metric_error(
+    frame: pd.DataFrame,
+    metrics: Sequence[str] = METRIC_COLUMNS,
+    condition: str | None = None,
+) -> MetricErrorModel:
+    """The calibrated metric error of one condition's compare_vehicles frame: the residuals of
+    the designs trimmed by both vehicles with every metric finite."""
+    table = complete_residuals(frame, metrics)
+    if condition is None:
+        names = frame["condition"].unique() if "condition" in frame.columns else ["condition"]
+        condition = str(names[0]) if len(names) else "condition"
+    return MetricErrorModel(
+        condition=condition,
+        metrics=tuple(metrics),
+        residuals=table.to_numpy(float),
+        designs=tuple(int(d) for d in table.index),
+    )
+
+
+def fit_metric_errors(
+    frame: pd.DataFrame, metrics: Sequence[str] = METRIC_COLUMNS
+) -> dict[str, MetricErrorModel | str]:
+    """fit_metric_error per condition of a validate_designs frame: the model, or the reason
+    there is none (too few complete designs)."""
+    out: dict[str, MetricErrorModel | str] = {}
+    for name in dict.fromkeys(frame["condition"]):
+        part = frame[frame["condition"] == name].reset_index(drop=True)
+        try:
+            out[str(name)] = fit_metric_error(part, metrics, str(name))
+        except CalibrationError as error:
+            out[str(name)] = str(error)
+    return out
+
+
+def clopper_pearson(successes: int, n: int, confidence: float = 0.99) -> tuple[float, float]:
+    """The exact (Clopper-Pearson 1934) confidence interval of a binomial proportion."""
+    _check_level(confidence)
+    if not (0 <= successes <= n):
+        raise CalibrationError(f"successes = {successes}; allowed 0..n = 0..{n}")
+    if n == 0:
+        return math.nan, math.nan
+    tail = (1.0 - confidence) / 2.0
+    low = 0.0 if successes == 0 else float(stats.beta.ppf(tail, successes, n - successes + 1))
+    high = 1.0 if successes == n else float(stats.beta.ppf(1 - tail, successes + 1, n - successes))
+    return low, high
+
+
+def fold_assignment(n: int, folds: int, seed: int) -> np.ndarray:
+    """A fold (0..folds-1) per design, as even as possible, in a seeded random order."""
+    if not (isinstance(folds, int | np.integer) and folds >= 2):
+        raise CalibrationError(f"folds = {folds!r}; allowed an integer >= 2")
+    order = np.random.default_rng(seed).permutation(n)
+    assignment = np.empty(n, dtype=int)
+    assignment[order] = np.arange(n) % int(folds)
+    return assignment
+
+
+def held_out_intervals(
+    frame: pd.DataFrame,
+    metrics: Sequence[str] = METRIC_COLUMNS,
+    folds: int = DEFAULT_FOLDS,
+    level: float = INTERVAL_LEVEL,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """K-fold over one condition's complete designs: per design and metric, the interval from
+    the residuals of the other folds, the physics value and whether it lies inside. One row per
+    (design, metric): design, fold, metric, network, physics, low, high, covered."""
+    frame = frame.reset_index(drop=True)
+    table = residual_table(frame, metrics)
+    complete = np.isfinite(table.to_numpy(float)).all(axis=1)
+    part, table = frame[complete], table[complete]
+    n = len(table)
+    k = min(int(folds), n)
+    if n < 2:
+        raise CalibrationError(f"{n} complete designs; K-fold needs at least 2")
+    assignment = fold_assignment(n, k, seed)
+    residuals = table.to_numpy(float)
+    rows = []
+    for fold in range(k):
+        held = assignment == fold
+        train = residuals[~held]
+        for j, m in enumerate(metrics):
+            form = METRIC_ERROR_FORMS[m]
+            low, high = _bounds(train[:, j], level)
+            network = pd.to_numeric(part[f"{m}_network"]).to_numpy(float)[held]
+            physics = pd.to_numeric(part[f"{m}_physics"]).to_numpy(float)[held]
+            ends = np.stack([corrected(network, low, form), corrected(network, high, form)])
+            lo, hi = ends.min(axis=0), ends.max(axis=0)
+            for d, nv, pv, a, b in zip(table.index[held], network, physics, lo, hi, strict=True):
+                rows.append(
+                    {
+                        "design": int(d),
+                        "fold": fold,
+                        "metric": m,
+                        "network": float(nv),
+                        "physics": float(pv),
+                        "low": float(a),
+                        "high": float(b),
+                        "covered": bool(a <= pv <= b),
+                        "calibration_designs": int(train.shape[0]),
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def coverage_table(intervals: pd.DataFrame, confidence: float = 0.99) -> pd.DataFrame:
+    """Per metric of held_out_intervals: n, covered, coverage, its Clopper-Pearson interval,
+    whether it lies in COVERAGE_TARGET, and the median interval width relative to the
+    network's value (relative metrics) or absolute (the others)."""
+    rows = {}
+    for metric, part in intervals.groupby("metric", sort=False):
+        n, k = len(part), int(part["covered"].sum())
+        low, high = clopper_pearson(k, n, confidence)
+        width = part["high"] - part["low"]
+        if METRIC_ERROR_FORMS[metric] == "relative":
+            width = width / part["network"].abs()
+        coverage = k / n if n else math.nan
+        rows[metric] = {
+            "n": n,
+            "covered": k,
+            "coverage": coverage,
+            "cp_low": low,
+            "cp_high": high,
+            "in_target": bool(COVERAGE_TARGET[0] <= coverage <= COVERAGE_TARGET[1]),
+            "median_width": float(width.median()),
+            "width_kind": "relative" if METRIC_ERROR_FORMS[metric] == "relative" else "absolute",
+            "equivalent": EQUIVALENT_METRICS.get(metric, ""),
+        }
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    table.index.name = "metric"
+    table.attrs["confidence"] = confidence
+    return table
+
+
+def cross_validated_coverage(
+    frame: pd.DataFrame,
+    metrics: Sequence[str] = METRIC_COLUMNS,
+    folds: int = DEFAULT_FOLDS,
+    level: float = INTERVAL_LEVEL,
+    seed: int = 0,
+    confidence: float = 0.99,
+) -> pd.DataFrame:
+    """coverage_table of held_out_intervals at every condition of a validate_designs frame: one
+    row per (condition, metric); a condition with fewer than 2 complete designs has none."""
+    tables = []
+    for name in dict.fromkeys(frame["condition"]):
+        part = frame[frame["condition"] == name].reset_index(drop=True)
+        try:
+            intervals = held_out_intervals(part, metrics, folds, level, seed)
+        except CalibrationError:
+            continue
+        tables.append(coverage_table(intervals, confidence).assign(condition=str(name)))
+    if not tables:
+        return pd.DataFrame(
+            columns=["condition", "metric", "n", "covered", "coverage", "cp_low", "cp_high"]
+        )
+    out = pd.concat(tables).reset_index()
+    return out[["condition", *[c for c in out.columns if c != "condition"]]]
+
+
+def coverage_misses(coverage: pd.DataFrame) -> dict[str, str]:
+    """The (condition, metric) pairs whose held-out coverage lies outside COVERAGE_TARGET:
+    'condition: metric' -> what and by how much (empty when all lie inside)."""
+    misses = {}
+    for row in coverage.itertuples(index=False):
+        if not (COVERAGE_TARGET[0] <= row.coverage <= COVERAGE_TARGET[1]):
+            misses[f"{row.condition}: {row.metric}"] = (
+                f"{row.condition}: {row.metric} held-out coverage {100 * row.coverage:.3g} % "
+                f"({row.covered} of {row.n}) outside {100 * COVERAGE_TARGET[0]:g}-"
+                f"{100 * COVERAGE_TARGET[1]:g} %"
+            )
+    return misses

@@ -28,6 +28,7 @@ defs = Definitions(
         checks.engine_deck_covers_envelope,
         *checks.network_checks(),
         *checks.VALIDATION_CHECKS,
+        *checks.CALIBRATION_CHECKS,
     ],
     jobs=jobs.JOBS,
     schedules=jobs.SCHEDULES,

@@ -169,3 +169,44 @@ VALIDATION_CHECKS = [
     _validation_check("levels_agree", "The MIL-F-8785C Levels", "levels"),
 ]
 """The validation asset's checks: trim, modes and Levels against issue 9's thresholds."""
+
+
+@asset_check(
+    asset="calibrated_error_model",
+    name="held_out_coverage_within_target",
+    description="The K-fold held-out coverage of the calibrated metric error's 90 % intervals "
+    "(the share of validation designs whose physics-backed metric lies in the interval of a fit "
+    "that did not see them) is between 80 % and 97 % for every modal metric at cruise and "
+    "approach (issue 10); the metadata names each (condition, metric) outside.",
+)
+def calibrated_coverage_within_target(calibrated_error_model: dict) -> AssetCheckResult:
+    from vehicle_assets.uncertainty import calibration
+
+    coverage = pd.DataFrame(calibrated_error_model["coverage"])
+    misses = calibration.coverage_misses(coverage) if len(coverage) else {}
+    missing = [c for c, m in calibrated_error_model["models"].items() if m is None]
+    misses |= {
+        f"{c}: model": f"{c}: no calibrated model ({calibrated_error_model['reasons'][c]})"
+        for c in missing
+    }
+    low, high = calibration.COVERAGE_TARGET
+    return AssetCheckResult(
+        passed=not misses,
+        metadata={
+            "missed": ", ".join(misses) or "none",
+            "misses": misses,
+            "target": f"{low:.0%}-{high:.0%}",
+            "worst_low": float(coverage["coverage"].min()) if len(coverage) else None,
+            "worst_high": float(coverage["coverage"].max()) if len(coverage) else None,
+        },
+        description=(
+            "misses: " + "; ".join(misses.values())
+            if misses
+            else f"every modal metric's held-out coverage within {low:.0%}-{high:.0%}"
+        ),
+        severity=AssetCheckSeverity.WARN,
+    )
+
+
+CALIBRATION_CHECKS = [calibrated_coverage_within_target]
+"""The calibrated error model's check: held-out coverage of its 90 % intervals."""

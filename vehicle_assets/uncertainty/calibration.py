@@ -444,6 +444,36 @@ def coverage_table(intervals: pd.DataFrame, confidence: float = 0.99) -> pd.Data
     return table
 
 
+def held_out_coverage(
+    frame: pd.DataFrame,
+    metrics: Sequence[str] = METRIC_COLUMNS,
+    folds: int = DEFAULT_FOLDS,
+    level: float = INTERVAL_LEVEL,
+    seed: int = 0,
+    confidence: float = 0.99,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """held_out_intervals and their coverage_table at every condition of a validate_designs
+    frame, each with a `condition` column: (intervals, one coverage row per (condition,
+    metric)); a condition with fewer than 2 complete designs has none."""
+    intervals, tables = [], []
+    for name in dict.fromkeys(frame["condition"]):
+        part = frame[frame["condition"] == name].reset_index(drop=True)
+        try:
+            held = held_out_intervals(part, metrics, folds, level, seed)
+        except CalibrationError:
+            continue
+        intervals.append(held.assign(condition=str(name)))
+        tables.append(coverage_table(held, confidence).assign(condition=str(name)))
+    if not tables:
+        empty = pd.DataFrame(
+            columns=["condition", "metric", "n", "covered", "coverage", "cp_low", "cp_high"]
+        )
+        return pd.DataFrame(columns=["condition", "design", "metric", "covered"]), empty
+    coverage = pd.concat(tables).reset_index()
+    coverage = coverage[["condition", *[c for c in coverage.columns if c != "condition"]]]
+    return pd.concat(intervals, ignore_index=True), coverage
+
+
 def cross_validated_coverage(
     frame: pd.DataFrame,
     metrics: Sequence[str] = METRIC_COLUMNS,
@@ -452,22 +482,9 @@ def cross_validated_coverage(
     seed: int = 0,
     confidence: float = 0.99,
 ) -> pd.DataFrame:
-    """coverage_table of held_out_intervals at every condition of a validate_designs frame: one
-    row per (condition, metric); a condition with fewer than 2 complete designs has none."""
-    tables = []
-    for name in dict.fromkeys(frame["condition"]):
-        part = frame[frame["condition"] == name].reset_index(drop=True)
-        try:
-            intervals = held_out_intervals(part, metrics, folds, level, seed)
-        except CalibrationError:
-            continue
-        tables.append(coverage_table(intervals, confidence).assign(condition=str(name)))
-    if not tables:
-        return pd.DataFrame(
-            columns=["condition", "metric", "n", "covered", "coverage", "cp_low", "cp_high"]
-        )
-    out = pd.concat(tables).reset_index()
-    return out[["condition", *[c for c in out.columns if c != "condition"]]]
+    """The coverage table of held_out_coverage: one row per (condition, metric) with n,
+    covered, coverage, its Clopper-Pearson interval at `confidence` and in_target."""
+    return held_out_coverage(frame, metrics, folds, level, seed, confidence)[1]
 
 
 def coverage_misses(coverage: pd.DataFrame) -> dict[str, str]:

@@ -79,6 +79,11 @@ class StudySetup:
         """The calibrated metric error the studies add to each sample's metrics (None: none)."""
         return None if self.metric_error is None else MetricErrorModel.from_dict(self.metric_error)
 
+    def describe_error(self) -> str:
+        """The error model the studies of this setup rate Levels with."""
+        model = self.metric_error_model()
+        return NO_METRIC_ERROR if model is None else model.describe()
+
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> StudySetup:
         """The setup that `as_dict` wrote, its joint distribution rebuilt from the spec."""

@@ -1,6 +1,7 @@
-"""Probabilistic reports (group `reports`): the Eq. 3 error models, the baseline's study setups
-at cruise and approach, its probabilistic handling-quality report, Level 1 probability maps over
-tail slices, and the tail-sizing study.
+"""Probabilistic reports (group `reports`): the Eq. 3 error models, the metric error model
+calibrated on the validation designs, the baseline's study setups at cruise and approach, its
+probabilistic handling-quality report, Level 1 probability maps over tail slices, and the
+tail-sizing study.
 
 The networks are the versions `parametric_dynamic_model` recorded; the study setups are computed
 once (`baseline_study_setups`) and read by the three studies. The study module is imported inside
@@ -8,7 +9,9 @@ the asset bodies: it imports the dynamics package and so torch (4 s), which ever
 the multiprocess executor would otherwise pay when it loads the code location.
 """
 
+import math
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -100,27 +103,103 @@ def error_models(context: AssetExecutionContext, mlflow: MLflowTracking, **input
     return table
 
 
+def _finite(value):
+    """A number for JSON metadata: None where it is NaN or infinite."""
+    return value if not isinstance(value, float) or math.isfinite(value) else None
+
+
+def _log_calibration(mlflow: MLflowTracking, coverage: pd.DataFrame, intervals, models) -> str:
+    """One MLflow run: each (condition, metric)'s held-out coverage as a metric, the coverage
+    table, the held-out intervals and the fitted models as artifacts."""
+    import json
+
+    from mlflow.entities import Metric
+
+    client, run_id = report_run(mlflow, "calibrated error model", "calibrated_error_model")
+    stamp = int(time.time() * 1000)
+    metrics = [
+        Metric(f"{r.condition}.{r.metric}.coverage", float(r.coverage), stamp, 0)
+        for r in coverage.itertuples()
+    ]
+    retry_locked(lambda: client.log_batch(run_id, metrics=metrics))
+    with tempfile.TemporaryDirectory() as folder:
+        coverage.to_csv(Path(folder) / "coverage.csv", index=False)
+        intervals.to_csv(Path(folder) / "held_out_intervals.csv", index=False)
+        (Path(folder) / "models.json").write_text(json.dumps(models, indent=1))
+        retry_locked(lambda: client.log_artifacts(run_id, folder, "calibrated_error_model"))
+    retry_locked(lambda: client.set_terminated(run_id, "FINISHED"))
+    return run_id
+
+
+@asset(group_name="reports")
+def calibrated_error_model(
+    context: AssetExecutionContext, mlflow: MLflowTracking, dynamic_model_validation: pd.DataFrame
+) -> dict:
+    """The metamodel error on the modal metrics, calibrated against the physics-backed vehicle
+    (uncertainty.calibration): per condition, the residuals of the validation designs that the
+    report and the tail studies draw from (or why there are none), and the K-fold held-out
+    coverage of its 90 % intervals per metric, which its check holds to 80-97 %."""
+    from vehicle_assets.uncertainty import calibration
+
+    fitted = calibration.fit_metric_errors(dynamic_model_validation)
+    models = {c: m.as_dict() if not isinstance(m, str) else None for c, m in fitted.items()}
+    reasons = {c: m if isinstance(m, str) else "" for c, m in fitted.items()}
+    intervals, coverage = calibration.held_out_coverage(dynamic_model_validation)
+    records = [{k: _finite(v) for k, v in r.items()} for r in coverage.to_dict("records")]
+    run_id = _log_calibration(mlflow, coverage, intervals, models)
+    table = coverage.set_index(["condition", "metric"])[["n", "coverage", "cp_low", "cp_high"]]
+    context.add_output_metadata(
+        {
+            "coverage": MetadataValue.md(markdown_table(table)),
+            "coverage_misses": MetadataValue.json(calibration.coverage_misses(coverage)),
+            "calibration_designs": MetadataValue.json(
+                {c: (len(m["designs"]) if m else 0) for c, m in models.items()}
+            ),
+            "not_calibrated": MetadataValue.json({c: r for c, r in reasons.items() if r}),
+            "mlflow_run_id": run_id,
+        }
+    )
+    return {
+        "models": models,
+        "reasons": reasons,
+        "coverage": records,
+        "level": calibration.INTERVAL_LEVEL,
+        "folds": calibration.DEFAULT_FOLDS,
+        "target": list(calibration.COVERAGE_TARGET),
+    }
+
+
 @asset(group_name="reports")
 def baseline_study_setups(
     context: AssetExecutionContext,
     mlflow: MLflowTracking,
     error_models: dict,
+    calibrated_error_model: dict,
     parametric_dynamic_model: dict,
 ) -> dict:
     """The baseline at cruise (B) and approach (C) with the joint distribution of Eq. 3's errors
     (centred on the networks' values at its trim point) and of the operational uncertainty (CG,
-    weight, inertias): computed once, propagated by the handling-quality report, the probability
-    maps and the tail-sizing study."""
+    weight, inertias), and the condition's calibrated metric error: computed once, propagated by
+    the handling-quality report, the probability maps and the tail-sizing study."""
     from vehicle_assets.dynamics.analysis import APPROACH, CRUISE
+    from vehicle_assets.uncertainty.calibration import MetricErrorModel
     from vehicle_assets.uncertainty.studies import study_setup
 
     models = load_recorded_networks(parametric_dynamic_model, mlflow)
     errors = {o: MetamodelError.from_dict(e["metamodel"]) for o, e in error_models.items()}
-    setups = {c.name: study_setup(models, errors, c).as_dict() for c in (CRUISE, APPROACH)}
+    stored = calibrated_error_model["models"]
+    calibrated = {c: MetricErrorModel.from_dict(m) for c, m in stored.items() if m is not None}
+    setups = {
+        c.name: study_setup(models, errors, c, metric_error=calibrated.get(c.name)).as_dict()
+        for c in (CRUISE, APPROACH)
+    }
     context.add_output_metadata(
         {
             "distributions": MetadataValue.json({n: s["spec"] for n, s in setups.items()}),
             "weight_factor": MetadataValue.json({n: s["weight_factor"] for n, s in setups.items()}),
+            "calibrated_metric_error": MetadataValue.json(
+                {n: s["metric_error"] is not None for n, s in setups.items()}
+            ),
         }
     )
     return setups
@@ -154,7 +233,7 @@ def handling_quality_report(
     versions = parametric_dynamic_model["champion_versions"]
     ensembles = {o: load_ensemble(o, versions[o], mlflow) for o in ENSEMBLE_OUTPUTS}
     client, run_id = report_run(mlflow, "baseline handling-quality report", "hq_report")
-    summaries, markdown, images, samples = {}, [], [], []
+    summaries, markdown, images, samples, before_after = {}, [], [], [], {}
     with tempfile.TemporaryDirectory() as folder:
         for name, setup in setups.items():
             target = Path(folder) / name
@@ -177,6 +256,7 @@ def handling_quality_report(
                 .to_dict(),
             }
             summaries[name].pop("files", None)
+            before_after[name] = report.level_probabilities_mc_uncalibrated is not None
             markdown.append(report.markdown)
             images += [markdown_image(f, f"{name}: {k}") for k, f in report.figures.items()]
             samples.append(report.samples.assign(condition=name))
@@ -187,6 +267,20 @@ def handling_quality_report(
             "report": MetadataValue.md("\n\n".join(markdown)),
             "figures": MetadataValue.md("\n\n".join(images)),
             "summary": MetadataValue.json(summaries),
+            "error_model": MetadataValue.json({n: s["error_model"] for n, s in summaries.items()}),
+            "p_level1_before_after": MetadataValue.json(
+                {
+                    n: {
+                        mode: {
+                            "before": v["p_level1"].get("mc_uncalibrated"),
+                            "after": v["p_level1"]["mc"],
+                        }
+                        for mode, v in s["levels"].items()
+                    }
+                    for n, s in summaries.items()
+                    if before_after[n]
+                }
+            ),
             "mlflow_run_id": run_id,
         }
     )
@@ -223,6 +317,7 @@ def level1_probability_maps(
     context.add_output_metadata(
         {
             "maps": MetadataValue.md("\n\n".join(images)),
+            "error_model": setups["cruise"].describe_error(),
             "grid_points_per_axis": points,
             "samples_per_point": samples,
         }
@@ -253,6 +348,7 @@ def tail_sizing_study(
             models, setups["cruise"], tail, TAIL_SIZING_TARGET, samples, grid
         )
         results[tail] = summary
+        lines.append(f"- **{tail}**: Levels rated with {summary['error_model']}")
         for name, result in per_criterion.items():
             entry = summary["criteria"][name]
             lines.append(f"- **{tail}, {entry['criterion']}**: {entry['summary']}")

@@ -44,24 +44,27 @@ def synthetic_frame(
     scale: float = 1.0,
     bias: float = 0.0,
     heavy_tails: bool = False,
+    exponent: float = 0.0,
     condition: str = "cruise",
 ) -> pd.DataFrame:
     """A compare_vehicles-like frame: network metrics scattered over designs, and physics =
     network (+) a known error (normal, or Student t with 3 degrees of freedom; correlated across
-    the metrics through one shared factor), times `scale`, shifted by `bias` std."""
+    the metrics through one shared factor), times `scale`, shifted by `bias` std, and times
+    (network dutch-roll frequency / its nominal)^`exponent` (heteroscedastic)."""
     rng = np.random.default_rng(seed)
     shared = rng.standard_normal(designs)
+    networks = {m: v * np.exp(0.2 * rng.standard_normal(designs)) for m, v in NOMINAL.items()}
+    spread = (networks["dutch_roll_wn_rad_s"] / NOMINAL["dutch_roll_wn_rad_s"]) ** exponent
     out = {"design": np.arange(designs), "valid": np.ones(designs, bool), "condition": condition}
-    for metric, value in NOMINAL.items():
+    for metric, network in networks.items():
         form = METRIC_ERROR_FORMS[metric]
-        network = value * np.exp(0.2 * rng.standard_normal(designs))
         own = (
             rng.standard_t(3, designs) / np.sqrt(3.0)
             if heavy_tails
             else rng.standard_normal(designs)
         )
         unit = 0.6 * shared + 0.8 * own
-        error = scale * SPREAD[form] * (unit + bias)
+        error = scale * spread * SPREAD[form] * (unit + bias)
         out[f"{metric}_network"] = network
         out[f"{metric}_physics"] = calibration.corrected(network, error, form)
     return pd.DataFrame(out)
@@ -88,6 +91,34 @@ def test_held_out_coverage_of_the_90_percent_interval_is_within_its_binomial_int
         assert row.cp_low <= 0.5 <= row.cp_high, (row.metric, row.coverage)
 
 
+def test_a_spread_that_follows_the_directional_stiffness_is_recovered_and_covered():
+    """300 designs whose error's spread goes as wn_dr^-2 (a fixed Cn_beta error): every metric's
+    fitted exponent is -2 +- 0.9 (their mean -2 +- 0.25), and the held-out 90 % intervals cover
+    0.90 (99 % Clopper-Pearson) in the softer and in the stiffer half of the designs alike; a
+    constant spread over-covers the stiff half (its interval's lower end above 0.90) and
+    under-covers the soft one (its upper end below 0.90)."""
+    frame = synthetic_frame(300, seed=21, exponent=-2.0)
+    model = fit_metric_error(frame)
+    assert model.feature == "dutch_roll_wn_rad_s"
+    # Theil-Sen on log|r| (std ~1.1 for a normal) against log(x) (std 0.2): about 0.3 per metric
+    assert np.mean(model.slopes) == pytest.approx(-2.0, abs=0.25), model.slopes
+    assert np.allclose(model.slopes, -2.0, atol=0.9), model.slopes
+    stiff = frame["dutch_roll_wn_rad_s_network"] > frame["dutch_roll_wn_rad_s_network"].median()
+    stiff_designs = set(frame.loc[stiff, "design"])
+    for feature, check in (("dutch_roll_wn_rad_s", "covers"), (None, "misses")):
+        intervals = held_out_intervals(frame, folds=5, seed=0, feature=feature)
+        half = intervals["design"].isin(stiff_designs)
+        for name, part in (("stiff", intervals[half]), ("soft", intervals[~half])):
+            k, n = int(part["covered"].sum()), len(part)
+            low, high = clopper_pearson(k, n, 0.99)
+            if check == "covers":
+                assert low <= 0.90 <= high, (feature, name, k / n)
+            elif name == "stiff":
+                assert low > 0.90, (feature, name, k / n)
+            else:
+                assert high < 0.90, (feature, name, k / n)
+
+
 def test_every_held_out_interval_comes_from_a_fit_that_did_not_see_the_design():
     """Each design's interval is the one of the residuals of the other folds: refitting on those
     designs alone gives the same bounds, and the design's own residual is not among them."""
@@ -108,17 +139,29 @@ def test_every_held_out_interval_comes_from_a_fit_that_did_not_see_the_design():
 
 
 def test_the_interval_widens_when_the_residuals_widen():
-    """The same designs with the error scaled by 0.5, 1, 2 and 4: every metric's interval is
-    wider at each step; absolute metrics' bounds scale exactly with the error (1e-12), the
-    relative ones' log-bounds too."""
+    """The same designs with the error scaled by 0.5, 1, 2 and 4: every metric's interval at
+    every design is wider at each step, by exactly the factor (1e-9: the bounds of the absolute
+    metrics and the log-bounds of the relative ones), the fitted scale law unchanged."""
     widths = []
     for scale in (0.5, 1.0, 2.0, 4.0):
-        model = fit_metric_error(synthetic_frame(60, seed=5, scale=scale))
-        bounds = model.bounds(0.9)
-        widths.append((bounds["high"] - bounds["low"]).to_numpy())
+        frame = synthetic_frame(60, seed=5, scale=scale)
+        model = fit_metric_error(frame)
+        network = frame[[f"{m}_network" for m in METRIC_COLUMNS]].set_axis(
+            list(METRIC_COLUMNS), axis=1
+        )
+        intervals = model.interval(network)
+        widths.append(
+            [
+                np.abs(
+                    calibration.transformed(intervals[m][1], METRIC_ERROR_FORMS[m])
+                    - calibration.transformed(intervals[m][0], METRIC_ERROR_FORMS[m])
+                )
+                for m in METRIC_COLUMNS
+            ]
+        )
     widths = np.array(widths)
     assert (np.diff(widths, axis=0) > 0).all()
-    assert widths[3] / widths[0] == pytest.approx(np.full(len(METRIC_COLUMNS), 8.0), rel=1e-12)
+    assert widths[3] / widths[0] == pytest.approx(np.full(widths[0].shape, 8.0), rel=1e-9)
 
 
 def test_a_draw_of_a_design_own_residuals_gives_its_physics_and_rows_stay_joint():
@@ -133,6 +176,7 @@ def test_a_draw_of_a_design_own_residuals_gives_its_physics_and_rows_stay_joint(
     assert moved["valid"].all()
     back = MetricErrorModel.from_dict(json.loads(json.dumps(model.as_dict())))
     assert np.array_equal(back.residuals, model.residuals) and back.designs == model.designs
+    assert back.slopes == model.slopes and np.array_equal(back.standardised, model.standardised)
     assert np.array_equal(back.draw_rows(50, 4), model.draw_rows(50, 4))
 
 
@@ -147,6 +191,9 @@ def test_too_few_designs_and_bad_options_are_refused_by_name():
         calibration.residual_table(frame, ["alpha_deg"])
     with pytest.raises(CalibrationError, match="lacks columns"):
         calibration.residual_table(frame.drop(columns=["valid"]))
+    model = fit_metric_error(synthetic_frame(8, seed=0))
+    with pytest.raises(CalibrationError, match="follows dutch_roll_wn_rad_s, which the metric"):
+        model.apply(pd.DataFrame({"short_period_zeta": [0.3]}), seed=0)
 
 
 def test_untrimmed_designs_and_sign_changes_are_left_out_of_the_fit():
@@ -197,7 +244,7 @@ def test_the_report_rates_levels_with_the_calibrated_error_toward_the_physics(tm
             "dutch_roll_zeta_physics": physics,
         }
     )
-    model = fit_metric_error(frame, metrics=["dutch_roll_zeta"])
+    model = fit_metric_error(frame, metrics=["dutch_roll_zeta"], feature=None)
     distribution = joint_distribution({"eps": ("normal", 0.0, 0.005)})
     kwargs = {"order": 1, "mc_samples": 2000, "surrogate_samples": 4000, "figures": False}
     before = probabilistic_hq_report(_metrics, distribution, _levels, **kwargs)

@@ -16,14 +16,20 @@ Form (METRIC_ERROR_FORMS), per flight condition:
   vector of one calibration design, which keeps the correlation between metrics (one Cn_beta
   error moves the dutch-roll frequency and damping and the spiral together), the bias (a network
   that is high on average is corrected toward the physics) and the residuals' shape (heavy tails,
-  not a normal), with no parameter fitted that K-fold would have to refit;
-- the 90 % interval of a metric is the split-conformal one of the same residuals (ranks
-  floor((n+1) a/2) and ceil((n+1)(1 - a/2)), Lei et al. 2018), which covers a new exchangeable
-  design with probability >= 1 - a; infinite where too few designs give the ranks.
+  not a normal), with no distribution assumed;
+- the 90 % interval of a metric is the split-conformal one of the same (standardised)
+  residuals (ranks floor((n+1) a/2) and ceil((n+1)(1 - a/2)), Lei et al. 2018), which covers a
+  new exchangeable design with probability >= 1 - a; infinite where too few designs give the
+  ranks.
 
-Homoscedastic in the transformed metric: with 60 designs a variance regression on a design
-feature would leave about 48 per fold to fit it, and the relative form already scales the
-frequencies' errors with the frequency.
+Heteroscedastic in one justified feature (SCALE_FEATURE): the network's dutch-roll frequency, the
+square root of the directional stiffness. Residual = s_j(x) z with s_j(x) = (x / x_ref)^b_j, one
+robust (Theil-Sen) exponent per metric, bounded, and x clipped to the calibration designs' range;
+the z rows are what is bootstrapped and what the conformal ranks bound. On the paper-scale
+validation designs a constant spread covers the stiffest third of the designs at 90-100 % and
+the softest at 70-85 %; the scale law evens that out (80-100 % in every third) and narrows the
+median interval up to four times (dutch-roll damping at cruise: 0.25 to 0.07), at the same
+overall coverage (88-95 %).
 
 Coverage (`cross_validated_coverage`): the designs are split in K folds; each fold's intervals
 come from the residuals of the other folds, so no design's interval saw the design; the share of
@@ -173,18 +179,48 @@ def _bounds(residuals: np.ndarray, level: float) -> tuple[float, float]:
     return low, high
 
 
+SCALE_FEATURE = "dutch_roll_wn_rad_s"
+"""The design feature the error's spread follows: the network's dutch-roll frequency, the square
+root of the directional stiffness (wn_dr^2 ~ Cn_beta q S b / Izz). A fixed Cn_beta error moves
+wn_dr by a share ~ 1 / (2 Cn_beta) ~ wn_dr^-2, so near-neutral designs get the large errors (issue
+10's finding); on the paper-scale validation designs every mode's error grows at low wn_dr
+(Spearman -0.15 to -0.6 of |residual| against it, except the roll root)."""
+SLOPE_LIMITS = (-3.0, 3.0)
+"""Bounds on each metric's fitted exponent of the scale law (the physical one of wn_dr is -2)."""
+
+
+def fit_slope(residuals: np.ndarray, feature: np.ndarray) -> float:
+    """The exponent b of |residual| ~ feature^b: the Theil-Sen slope of log|r| on log(feature)
+    (robust to the near-zero residuals that make log|r| heavy-tailed), clipped to SLOPE_LIMITS;
+    0 where fewer than 3 designs or no spread in the feature."""
+    r = np.abs(np.asarray(residuals, dtype=float))
+    x = np.asarray(feature, dtype=float)
+    keep = np.isfinite(r) & np.isfinite(x) & (x > 0)
+    if keep.sum() < 3 or np.ptp(np.log(x[keep])) == 0.0:
+        return 0.0
+    floor = 1e-6 * max(float(np.median(r[keep])), 1e-300)
+    slope = stats.theilslopes(np.log(np.maximum(r[keep], floor)), np.log(x[keep])).slope
+    return float(np.clip(slope, *SLOPE_LIMITS))
+
+
 @dataclass(frozen=True)
 class MetricErrorModel:
     """The calibrated metric error of the network-backed vehicle at one flight condition.
 
     `residuals` (n designs x k metrics) are what turned each calibration design's network
-    metrics into its physics metrics (metric_residuals); a draw takes one design's whole row.
+    metrics into its physics metrics (metric_residuals). Their spread follows a scale law in the
+    network's `feature` (None: constant): residual = s_j(x) z, s_j(x) = (x / x_ref)^b_j with x
+    clipped to the calibration designs' range and x_ref their median, `slopes` the b_j. A draw
+    takes one calibration design's whole row of z, scaled at the sample's own x.
     """
 
     condition: str
     metrics: tuple[str, ...]
     residuals: np.ndarray
     designs: tuple[int, ...]
+    feature: str | None = None
+    feature_values: np.ndarray | None = None
+    slopes: tuple[float, ...] | None = None
 
     def __post_init__(self):
         residuals = np.asarray(self.residuals, dtype=float)
@@ -193,18 +229,34 @@ class MetricErrorModel:
                 f"{self.condition}: residuals have shape {residuals.shape}; expected "
                 f"(designs, {len(self.metrics)}) for metrics {list(self.metrics)}"
             )
-        if residuals.shape[0] < MIN_CALIBRATION_DESIGNS:
+        n = residuals.shape[0]
+        if n < MIN_CALIBRATION_DESIGNS:
             raise CalibrationError(
-                f"{self.condition}: {residuals.shape[0]} calibration designs; need at least "
+                f"{self.condition}: {n} calibration designs; need at least "
                 f"{MIN_CALIBRATION_DESIGNS} trimmed by both vehicles with every metric finite"
             )
         if not np.isfinite(residuals).all():
             raise CalibrationError(f"{self.condition}: residuals must all be finite")
-        if len(self.designs) != residuals.shape[0]:
-            raise CalibrationError(
-                f"{self.condition}: {len(self.designs)} design ids for {residuals.shape[0]} rows"
-            )
+        if len(self.designs) != n:
+            raise CalibrationError(f"{self.condition}: {len(self.designs)} design ids for {n} rows")
+        if self.feature is None:
+            values, slopes = np.ones(n), (0.0,) * len(self.metrics)
+        else:
+            values = np.asarray(self.feature_values, dtype=float).ravel()
+            slopes = tuple(float(b) for b in self.slopes)
+            if values.shape != (n,) or not (np.isfinite(values).all() and (values > 0).all()):
+                raise CalibrationError(
+                    f"{self.condition}: feature_values of {self.feature} must be {n} positive "
+                    "finite numbers, one per calibration design"
+                )
+            if len(slopes) != len(self.metrics):
+                raise CalibrationError(
+                    f"{self.condition}: {len(slopes)} slopes for {len(self.metrics)} metrics"
+                )
         object.__setattr__(self, "residuals", residuals)
+        object.__setattr__(self, "feature_values", values)
+        object.__setattr__(self, "slopes", slopes)
+        object.__setattr__(self, "_standardised", residuals / self.scales(values))
 
     @property
     def n(self) -> int:
@@ -214,33 +266,74 @@ class MetricErrorModel:
     def forms(self) -> tuple[str, ...]:
         return tuple(METRIC_ERROR_FORMS[m] for m in self.metrics)
 
+    @property
+    def standardised(self) -> np.ndarray:
+        """The residuals divided by their scale at their own design (n x k): what is drawn."""
+        return self._standardised
+
+    def scales(self, feature: np.ndarray) -> np.ndarray:
+        """s_j(x) of each metric (columns) at each feature value (rows): 1 without a feature."""
+        x = np.asarray(feature, dtype=float).reshape(-1, 1)
+        if self.feature is None:
+            return np.ones((x.shape[0], len(self.metrics)))
+        known = self.feature_values
+        clipped = np.clip(x, known.min(), known.max())
+        return (clipped / np.median(known)) ** np.asarray(self.slopes)[None, :]
+
+    def _feature_of(self, frame: pd.DataFrame) -> np.ndarray:
+        if self.feature is None:
+            return np.ones(len(frame))
+        if self.feature not in frame.columns:
+            raise CalibrationError(
+                f"{self.condition}: the error's scale follows {self.feature}, which the metric "
+                f"frame lacks (columns {list(frame.columns)})"
+            )
+        return frame[self.feature].to_numpy(float)
+
     def describe(self) -> str:
         """One sentence for the report: what the model is and what it was fitted on."""
+        spread = (
+            "constant spread"
+            if self.feature is None
+            else f"spread scaled by the network's {self.feature} (exponents "
+            + ", ".join(f"{m} {b:+.2f}" for m, b in zip(self.metrics, self.slopes, strict=True))
+            + ")"
+        )
         return (
             f"calibrated metric error ({self.condition}): empirical-residual bootstrap of "
             f"{self.n} validation designs (network against physics), relative on frequencies, "
-            "CAP and the roll root, absolute on damping ratios and the spiral root; added to "
-            "each sample's metrics before Levels are rated, on top of Eq. 3's coefficient offsets"
+            f"CAP and the roll root, absolute on damping ratios and the spiral root, {spread}; "
+            "added to each sample's metrics before Levels are rated, on top of Eq. 3's "
+            "coefficient offsets"
         )
 
     def bounds(self, level: float = INTERVAL_LEVEL) -> pd.DataFrame:
-        """Per metric: the split-conformal lower and upper residual of the level's interval."""
-        rows = {m: _bounds(self.residuals[:, j], level) for j, m in enumerate(self.metrics)}
+        """Per metric: the split-conformal lower and upper standardised residual (z) of the
+        level's interval (times s_j(x) at a design: its residual bounds)."""
+        z = self.standardised
+        rows = {m: _bounds(z[:, j], level) for j, m in enumerate(self.metrics)}
         return pd.DataFrame.from_dict(rows, orient="index", columns=["low", "high"])
 
     def interval(
         self, network: pd.DataFrame, level: float = INTERVAL_LEVEL
     ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """The level's interval of the physics metric given the network's, per metric present
-        in `network` (columns named as the metrics): (low, high) arrays."""
+        in `network` (columns named as the metrics, and the feature): (low, high) arrays."""
         out = {}
         bounds = self.bounds(level)
-        for m, form in zip(self.metrics, self.forms, strict=True):
+        scales = self.scales(self._feature_of(network))
+        for j, (m, form) in enumerate(zip(self.metrics, self.forms, strict=True)):
             if m not in network.columns:
                 continue
             values = network[m].to_numpy(float)
             low, high = bounds.loc[m, "low"], bounds.loc[m, "high"]
-            ends = np.stack([corrected(values, low, form), corrected(values, high, form)])
+            with np.errstate(invalid="ignore"):
+                ends = np.stack(
+                    [
+                        corrected(values, low * scales[:, j], form),
+                        corrected(values, high * scales[:, j], form),
+                    ]
+                )
             out[m] = (ends.min(axis=0), ends.max(axis=0))
         return out
 
@@ -256,9 +349,10 @@ class MetricErrorModel:
         seed: int | None = None,
         rows: np.ndarray | None = None,
     ) -> pd.DataFrame:
-        """The metric frame with each row's metrics moved by one drawn design's residuals (the
-        same design for every metric of a row). `rows` fixes the draws (common random numbers,
-        one per row); else `seed` draws them. Columns the model does not know are kept."""
+        """The metric frame with each row's metrics moved by one drawn design's standardised
+        residuals (the same design for every metric of a row) at the row's own scale (its
+        feature before the move). `rows` fixes the draws (common random numbers, one per row);
+        else `seed` draws them. Columns the model does not know are kept."""
         if rows is None:
             if seed is None:
                 raise CalibrationError("apply needs a seed or the drawn rows")
@@ -266,21 +360,26 @@ class MetricErrorModel:
         rows = np.asarray(rows, dtype=int)
         if rows.shape != (len(metrics),):
             raise CalibrationError(f"rows has shape {rows.shape}; expected ({len(metrics)},)")
+        scales = self.scales(self._feature_of(metrics))
         out = metrics.copy()
         for j, (m, form) in enumerate(zip(self.metrics, self.forms, strict=True)):
             if m in out.columns:
                 values = out[m].to_numpy(float)
-                out[m] = corrected(values, self.residuals[rows, j], form)
+                out[m] = corrected(values, scales[:, j] * self.standardised[rows, j], form)
         return out
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready: condition, metrics, their forms, design ids and residual rows."""
+        """JSON-ready: condition, metrics, their forms, design ids, residual rows and the scale
+        law (feature, its value per design, the exponents)."""
         return {
             "condition": self.condition,
             "metrics": list(self.metrics),
             "forms": list(self.forms),
             "designs": [int(d) for d in self.designs],
             "residuals": self.residuals.tolist(),
+            "feature": self.feature,
+            "feature_values": None if self.feature is None else self.feature_values.tolist(),
+            "slopes": None if self.feature is None else list(self.slopes),
         }
 
     @classmethod
@@ -294,11 +393,15 @@ class MetricErrorModel:
                 f"{data.get('condition', '?')}: stored forms {list(forms)} are not "
                 f"{list(expected)}, the forms of {list(metrics)}"
             )
+        feature = data.get("feature")
         return cls(
             condition=str(data["condition"]),
             metrics=metrics,
             residuals=np.asarray(data["residuals"], dtype=float).reshape(-1, len(metrics)),
             designs=tuple(int(d) for d in data["designs"]),
+            feature=feature,
+            feature_values=None if feature is None else np.asarray(data["feature_values"], float),
+            slopes=None if feature is None else tuple(float(b) for b in data["slopes"]),
         )
 
 
@@ -310,27 +413,57 @@ def complete_residuals(
     return table[np.isfinite(table.to_numpy(float)).all(axis=1)]
 
 
+def _complete_mask(
+    frame: pd.DataFrame, metrics: Sequence[str], feature: str | None
+) -> tuple[np.ndarray, pd.DataFrame]:
+    table = residual_table(frame, metrics)
+    mask = np.isfinite(table.to_numpy(float)).all(axis=1)
+    if feature is not None:
+        column = f"{feature}_network"
+        if column not in frame.columns:
+            raise CalibrationError(
+                f"the scale feature {feature!r} needs the column {column!r}, which the "
+                "validation frame lacks; give feature=None for a constant spread"
+            )
+        x = pd.to_numeric(frame[column], errors="coerce").to_numpy(float)
+        mask &= np.isfinite(x) & (x > 0)
+    return mask, table
+
+
 def fit_metric_error(
     frame: pd.DataFrame,
     metrics: Sequence[str] = METRIC_COLUMNS,
     condition: str | None = None,
+    feature: str | None = SCALE_FEATURE,
 ) -> MetricErrorModel:
     """The calibrated metric error of one condition's compare_vehicles frame: the residuals of
-    the designs trimmed by both vehicles with every metric finite."""
-    table = complete_residuals(frame, metrics)
+    the designs trimmed by both vehicles with every metric (and the feature) finite, each
+    metric's scale exponent in the network's `feature` (fit_slope; None: constant spread)."""
+    frame = frame.reset_index(drop=True)
+    mask, table = _complete_mask(frame, metrics, feature)
+    table = table[mask]
     if condition is None:
         names = frame["condition"].unique() if "condition" in frame.columns else ["condition"]
         condition = str(names[0]) if len(names) else "condition"
+    values = slopes = None
+    if feature is not None:
+        values = frame.loc[mask, f"{feature}_network"].to_numpy(float)
+        slopes = tuple(fit_slope(table[m].to_numpy(float), values) for m in metrics)
     return MetricErrorModel(
         condition=condition,
         metrics=tuple(metrics),
         residuals=table.to_numpy(float),
         designs=tuple(int(d) for d in table.index),
+        feature=feature,
+        feature_values=values,
+        slopes=slopes,
     )
 
 
 def fit_metric_errors(
-    frame: pd.DataFrame, metrics: Sequence[str] = METRIC_COLUMNS
+    frame: pd.DataFrame,
+    metrics: Sequence[str] = METRIC_COLUMNS,
+    feature: str | None = SCALE_FEATURE,
 ) -> dict[str, MetricErrorModel | str]:
     """fit_metric_error per condition of a validate_designs frame: the model, or the reason
     there is none (too few complete designs)."""
@@ -338,7 +471,7 @@ def fit_metric_errors(
     for name in dict.fromkeys(frame["condition"]):
         part = frame[frame["condition"] == name].reset_index(drop=True)
         try:
-            out[str(name)] = fit_metric_error(part, metrics, str(name))
+            out[str(name)] = fit_metric_error(part, metrics, str(name), feature)
         except CalibrationError as error:
             out[str(name)] = str(error)
     return out
@@ -373,32 +506,35 @@ def held_out_intervals(
     folds: int = DEFAULT_FOLDS,
     level: float = INTERVAL_LEVEL,
     seed: int = 0,
+    feature: str | None = SCALE_FEATURE,
 ) -> pd.DataFrame:
-    """K-fold over one condition's complete designs: per design and metric, the interval from
-    the residuals of the other folds, the physics value and whether it lies inside. One row per
-    (design, metric): design, fold, metric, network, physics, low, high, covered."""
+    """K-fold over one condition's complete designs: per design and metric, the interval of a
+    model fitted (fit_metric_error, scale exponents included) on the other folds, the physics
+    value and whether it lies inside. One row per (design, metric): design, fold, metric,
+    network, physics, low, high, covered, calibration_designs."""
     frame = frame.reset_index(drop=True)
-    table = residual_table(frame, metrics)
-    complete = np.isfinite(table.to_numpy(float)).all(axis=1)
-    part, table = frame[complete], table[complete]
-    n = len(table)
-    k = min(int(folds), n)
+    mask, _ = _complete_mask(frame, metrics, feature)
+    part = frame[mask].reset_index(drop=True)
+    n = len(part)
     if n < 2:
         raise CalibrationError(f"{n} complete designs; K-fold needs at least 2")
+    k = min(int(folds), n)
     assignment = fold_assignment(n, k, seed)
-    residuals = table.to_numpy(float)
+    designs = part["design"].to_numpy() if "design" in part.columns else np.flatnonzero(mask)
     rows = []
     for fold in range(k):
         held = assignment == fold
-        train = residuals[~held]
-        for j, m in enumerate(metrics):
-            form = METRIC_ERROR_FORMS[m]
-            low, high = _bounds(train[:, j], level)
-            network = pd.to_numeric(part[f"{m}_network"]).to_numpy(float)[held]
+        model = fit_metric_error(part[~held], metrics, "fold", feature)
+        network = pd.DataFrame({m: pd.to_numeric(part[f"{m}_network"]) for m in metrics})[held]
+        if feature is not None:
+            network[feature] = pd.to_numeric(part[f"{feature}_network"]).to_numpy(float)[held]
+        intervals = model.interval(network, level)
+        for m in metrics:
+            low, high = intervals[m]
             physics = pd.to_numeric(part[f"{m}_physics"]).to_numpy(float)[held]
-            ends = np.stack([corrected(network, low, form), corrected(network, high, form)])
-            lo, hi = ends.min(axis=0), ends.max(axis=0)
-            for d, nv, pv, a, b in zip(table.index[held], network, physics, lo, hi, strict=True):
+            for d, nv, pv, a, b in zip(
+                designs[held], network[m].to_numpy(float), physics, low, high, strict=True
+            ):
                 rows.append(
                     {
                         "design": int(d),
@@ -409,7 +545,7 @@ def held_out_intervals(
                         "low": float(a),
                         "high": float(b),
                         "covered": bool(a <= pv <= b),
-                        "calibration_designs": int(train.shape[0]),
+                        "calibration_designs": model.n,
                     }
                 )
     return pd.DataFrame(rows)
@@ -451,6 +587,7 @@ def held_out_coverage(
     level: float = INTERVAL_LEVEL,
     seed: int = 0,
     confidence: float = 0.99,
+    feature: str | None = SCALE_FEATURE,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """held_out_intervals and their coverage_table at every condition of a validate_designs
     frame, each with a `condition` column: (intervals, one coverage row per (condition,
@@ -459,7 +596,7 @@ def held_out_coverage(
     for name in dict.fromkeys(frame["condition"]):
         part = frame[frame["condition"] == name].reset_index(drop=True)
         try:
-            held = held_out_intervals(part, metrics, folds, level, seed)
+            held = held_out_intervals(part, metrics, folds, level, seed, feature)
         except CalibrationError:
             continue
         intervals.append(held.assign(condition=str(name)))
@@ -481,10 +618,11 @@ def cross_validated_coverage(
     level: float = INTERVAL_LEVEL,
     seed: int = 0,
     confidence: float = 0.99,
+    feature: str | None = SCALE_FEATURE,
 ) -> pd.DataFrame:
     """The coverage table of held_out_coverage: one row per (condition, metric) with n,
     covered, coverage, its Clopper-Pearson interval at `confidence` and in_target."""
-    return held_out_coverage(frame, metrics, folds, level, seed, confidence)[1]
+    return held_out_coverage(frame, metrics, folds, level, seed, confidence, feature)[1]
 
 
 def coverage_misses(coverage: pd.DataFrame) -> dict[str, str]:

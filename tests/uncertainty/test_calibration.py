@@ -181,10 +181,13 @@ def test_a_draw_of_a_design_own_residuals_gives_its_physics_and_rows_stay_joint(
 
 
 def test_too_few_designs_and_bad_options_are_refused_by_name():
-    frame = synthetic_frame(4, seed=0)
-    with pytest.raises(CalibrationError, match="4 calibration designs; need at least 5"):
+    frame = synthetic_frame(2, seed=0)
+    with pytest.raises(CalibrationError, match="2 calibration designs; need at least 3"):
         fit_metric_error(frame)
-    assert "need at least 5" in calibration.fit_metric_errors(frame)["cruise"]
+    assert "need at least 3" in calibration.fit_metric_errors(frame)["cruise"]
+    few = fit_metric_error(synthetic_frame(18, seed=0)).bounds(0.9)
+    assert np.isneginf(few["low"]).all() and np.isposinf(few["high"]).all()
+    assert np.isfinite(fit_metric_error(synthetic_frame(19, seed=0)).bounds(0.9)).all(axis=None)
     with pytest.raises(CalibrationError, match=r"level = 1.5; allowed: a number in \(0, 1\)"):
         calibration.conformal_ranks(10, 1.5)
     with pytest.raises(CalibrationError, match="no error form"):

@@ -87,3 +87,59 @@ def test_the_studies_fly_the_condition_loading_and_tail_sizing_each_cg_of_its_ra
     assert aft.keys() == expected.keys()
     for mode in aft:
         np.testing.assert_array_equal(aft[mode], expected[mode])
+
+
+def test_tail_metrics_rate_levels_with_the_setup_calibrated_error_on_common_draws():
+    """A setup whose calibrated error says the network's dutch-roll damping is 0.09-0.14 too low
+    (every validation design): the stand-in's dutch roll (zeta about 0.066, Level 2 in Category
+    B: zeta >= 0.08 needed) is Level 1 in every draw with it (zeta >= 0.15, zeta wn >= 0.18 >=
+    0.15) and in none without it; each draw keeps its error design for every tail size, and the
+    setup survives its JSON round trip with the model."""
+    import json
+
+    import pandas as pd
+
+    from vehicle_assets.uncertainty.calibration import fit_metric_error
+    from vehicle_assets.uncertainty.studies import (
+        LevelEvent,
+        TailMetrics,
+        levels_with_failures,
+        metric_function,
+    )
+
+    models, setup = _stand_in_setup(CRUISE)
+    validation = pd.DataFrame(
+        {
+            "design": range(6),
+            "valid": True,
+            "condition": "cruise",
+            "dutch_roll_zeta_network": np.linspace(0.6, 0.7, 6),
+            "dutch_roll_zeta_physics": np.linspace(0.69, 0.84, 6),
+        }
+    )
+    model = fit_metric_error(validation, metrics=["dutch_roll_zeta"], feature=None)
+    calibrated = StudySetup(
+        setup.design,
+        setup.condition,
+        setup.spec,
+        setup.distribution,
+        setup.nominal,
+        setup.weight_factor,
+        model.as_dict(),
+    )
+    back = StudySetup.from_dict(json.loads(json.dumps(calibrated.as_dict())))
+    assert back.as_dict() == calibrated.as_dict() and back.metric_error == model.as_dict()
+    dutch_roll = LevelEvent("dutch_roll_level1", ("dutch_roll",), 1)
+    plain = TailMetrics(models, calibrated, samples=8, seed=1, use_metric_error=False)
+    assert plain.probability(dutch_roll, setup.design, None).p == 0.0
+    assert plain.describe_error().startswith("Eq. 3 coefficient offsets only")
+    evaluator = TailMetrics(models, calibrated, samples=8, seed=1)
+    assert evaluator.describe_error() == model.describe()
+    assert evaluator.probability(dutch_roll, setup.design, None).p == 1.0
+    other = {**setup.design, "vtail_span_ft": 16.5}
+    got = evaluator.levels(other, None)
+    flown = metric_function(models, calibrated, other)(evaluator.draws)
+    moved = model.apply(flown, rows=model.draw_rows(8, 1 + 2))
+    expected = levels_with_failures(evaluator.levels_fn, moved)
+    for mode in expected:
+        np.testing.assert_array_equal(got[mode], expected[mode])

@@ -77,8 +77,10 @@ constant."""
 INTERVAL_LEVEL = 0.90
 COVERAGE_TARGET = (0.80, 0.97)
 """The held-out coverage of the 90 % intervals that issue 10 asks of every modal metric."""
-MIN_CALIBRATION_DESIGNS = 5
-"""Fewer complete designs than this at a condition give no calibrated model there."""
+MIN_CALIBRATION_DESIGNS = 3
+"""Fewer complete designs than this at a condition give no calibrated model there: 3 is the fewest
+that give a scale exponent (fit_slope). A finite 90 % interval needs 19 (conformal_ranks); with
+fewer its bounds are infinite, its coverage 100 %, and the coverage check says so."""
 DEFAULT_FOLDS = 5
 
 

@@ -100,15 +100,30 @@ def test_a_thrust_perturbation_shows_as_its_throttle_error(more_thrust):
 
 
 def test_threshold_misses_name_each_metric(identical):
-    """Moving a frequency 10 % and a damping by 0.02 on the network side misses exactly those two
-    thresholds; Levels that disagree on more than 5 % of the modes miss "levels"."""
+    """Moving a frequency 10 % and a damping by 0.02 on the network side misses exactly those
+    thresholds (the frequency's 90th percentile and its median); Levels that disagree on more than
+    5 % of the modes miss "levels"; a spiral root of the other sign misses "spiral sign"."""
     frame = identical.copy()
     frame["phugoid_wn_rad_s_network"] *= 1.10
     frame["dutch_roll_zeta_network"] += 0.02
     frame["level_roll_network"] = frame["level_roll_physics"] + 1
     misses = validation.threshold_misses(frame)
-    assert set(misses) == {"phugoid_wn_rad_s", "dutch_roll_zeta", "levels"}
+    assert set(misses) == {
+        "phugoid_wn_rad_s",
+        "phugoid_wn_rad_s (median)",
+        "dutch_roll_zeta",
+        "levels",
+    }
     assert "10 %" in misses["phugoid_wn_rad_s"] and "6 %" in misses["phugoid_wn_rad_s"]
+    assert misses["phugoid_wn_rad_s (median)"].startswith("phugoid_wn_rad_s: median relative")
+    assert "3 %" in misses["phugoid_wn_rad_s (median)"]
+    flipped = identical.copy()
+    flipped.loc[0, "spiral_eigenvalue_real_network"] *= -1.0
+    assert validation.spiral_sign_agreement(flipped) == pytest.approx(0.8, rel=1e-12)
+    assert set(validation.threshold_misses(flipped)) == {"spiral sign"}
+    airplane = identical.copy()
+    airplane.loc[0, "level_airplane_network"] = airplane.loc[0, "level_airplane_physics"] + 1
+    assert "airplane levels" in validation.threshold_misses(airplane)
     assert misses["levels"].startswith("levels: 83.3 % of the modes agree")
     table = validation.error_table(frame)
     assert table.loc["phugoid_wn_rad_s", "median_rel"] == pytest.approx(0.10, rel=1e-12)

@@ -265,8 +265,15 @@ def test_the_validation_checks_are_evaluated_naming_what_misses(smoke_rebuild, s
         "mode_errors_within_thresholds": (
             *validation.FREQUENCY_METRICS,
             *validation.DAMPING_METRICS,
+            "roll_time_constant_s",
+            "spiral sign",
         ),
-        "levels_agree": ("levels",),
+        "levels_agree": ("levels", "airplane levels"),
+    }
+    limit_counts = {
+        name: sum(t.metric in metrics for t in validation.THRESHOLDS)
+        + sum(m in ("spiral sign", "levels", "airplane levels") for m in metrics)
+        for name, metrics in groups.items()
     }
     assert set(evaluations) == set(groups)
     frame = _value(smoke_home, "dynamic_model_validation")
@@ -276,13 +283,13 @@ def test_the_validation_checks_are_evaluated_naming_what_misses(smoke_rebuild, s
         expected = [
             f"{condition}: {m}"
             for condition, part in validation.by_condition(frame).items()
-            for m in metrics
-            if m in validation.threshold_misses(part)
+            for m in validation.threshold_misses(part)
+            if m.split(" (")[0] in metrics
         ]
         assert evaluation.passed == (expected == [])
         assert metadata["missed_metrics"] == (", ".join(expected) or "none")
         assert sorted(metadata["misses"]) == sorted(expected)
-        assert len(metadata["limits"]) == len(metrics)
+        assert len(metadata["limits"]) == limit_counts[name]
 
 
 def test_error_models_are_the_champions_validation_residuals(smoke_rebuild, smoke_home):

@@ -54,26 +54,41 @@ with both vehicles."""
 
 @dataclass(frozen=True)
 class Threshold:
-    """A bound on one error statistic of one metric."""
+    """A bound on one error statistic ("p90": THRESHOLD_PERCENTILE, or "median") of one metric."""
 
     metric: str
     error: str  # "absolute" or "relative"
     limit: float
     unit: str
+    statistic: str = "p90"
 
 
 THRESHOLDS: tuple[Threshold, ...] = (
     Threshold("alpha_deg", "absolute", 0.2, "deg"),
     Threshold("elevator_deg", "absolute", 0.5, "deg"),
     Threshold("throttle", "absolute", 0.02, ""),
+    *(Threshold(m, "relative", 0.03, "", "median") for m in FREQUENCY_METRICS),
     *(Threshold(m, "relative", 0.06, "") for m in FREQUENCY_METRICS),
-    *(Threshold(m, "absolute", 0.01, "") for m in DAMPING_METRICS),
+    Threshold("short_period_zeta", "absolute", 0.02, ""),
+    Threshold("phugoid_zeta", "absolute", 0.01, ""),
+    Threshold("dutch_roll_zeta", "absolute", 0.01, ""),
+    Threshold("roll_time_constant_s", "relative", 0.05, ""),
 )
-"""Issue 9's goals: trim alpha 0.2 deg, elevator 0.5 deg, throttle 0.02; frequencies 6 % and
-damping 0.01, all at the THRESHOLD_PERCENTILE."""
+"""The network-fidelity goals (issue 10): trim alpha 0.2 deg, elevator 0.5 deg, throttle 0.02;
+short-period, phugoid and dutch-roll frequency 3 % median and 6 %; damping ratios 0.01 (short
+period 0.02); roll time constant 5 %; all at the THRESHOLD_PERCENTILE unless marked median."""
 
 LEVEL_AGREEMENT_THRESHOLD = 0.95
 """Share of the (design, mode) pairs, over the designs trimmed by both, whose Levels agree."""
+AIRPLANE_LEVEL_AGREEMENT_THRESHOLD = 0.90
+"""Share of the designs trimmed by both whose airplane Level (the worst mode's) agrees."""
+
+
+def spiral_sign_agreement(frame: pd.DataFrame) -> float:
+    """Share of the designs trimmed by both whose spiral root has the same sign (stable or
+    divergent) with both vehicles."""
+    network, physics = _pair(frame, "spiral_eigenvalue_real")
+    return float(np.mean(np.sign(network) == np.sign(physics))) if network.size else math.nan
 
 
 def condition_mach(condition: FlightCondition) -> float:
@@ -298,25 +313,36 @@ def level_agreement(frame: pd.DataFrame) -> pd.Series:
 
 
 def threshold_misses(frame: pd.DataFrame) -> dict[str, str]:
-    """The metrics that miss THRESHOLDS or LEVEL_AGREEMENT_THRESHOLD: name -> what and by how
-    much (empty when all are met; a metric with no design trimmed by both misses)."""
+    """The metrics that miss THRESHOLDS, the Level agreements (LEVEL_AGREEMENT_THRESHOLD of the
+    modes, AIRPLANE_LEVEL_AGREEMENT_THRESHOLD of the airplanes) or the spiral sign (every design):
+    name -> what and by how much (empty when all are met; a metric with no design trimmed by both
+    misses)."""
     table = error_table(frame)
     misses = {}
     for t in THRESHOLDS:
-        column = "p90_abs" if t.error == "absolute" else "p90_rel"
+        column = f"{t.statistic}_{'abs' if t.error == 'absolute' else 'rel'}"
         value = float(table.loc[t.metric, column])
         shown = f"{value:.4g}" if t.error == "absolute" else f"{100 * value:.3g} %"
         limit = f"{t.limit:g} {t.unit}".strip() if t.error == "absolute" else f"{100 * t.limit:g} %"
+        which = "median" if t.statistic == "median" else f"{THRESHOLD_PERCENTILE:g}th percentile"
         if not value <= t.limit:
-            misses[t.metric] = (
-                f"{t.metric}: {THRESHOLD_PERCENTILE:g}th percentile {t.error} error {shown} "
-                f"exceeds {limit}"
-            )
-    share = float(level_agreement(frame)["modes"])
-    if not share >= LEVEL_AGREEMENT_THRESHOLD:
+            key = t.metric if t.statistic == "p90" else f"{t.metric} ({t.statistic})"
+            misses[key] = f"{t.metric}: {which} {t.error} error {shown} exceeds {limit}"
+    shares = level_agreement(frame)
+    if not float(shares["modes"]) >= LEVEL_AGREEMENT_THRESHOLD:
         misses["levels"] = (
-            f"levels: {100 * share:.3g} % of the modes agree, below "
+            f"levels: {100 * float(shares['modes']):.3g} % of the modes agree, below "
             f"{100 * LEVEL_AGREEMENT_THRESHOLD:g} %"
+        )
+    if not float(shares["airplane"]) >= AIRPLANE_LEVEL_AGREEMENT_THRESHOLD:
+        misses["airplane levels"] = (
+            f"airplane levels: {100 * float(shares['airplane']):.3g} % of the designs agree, "
+            f"below {100 * AIRPLANE_LEVEL_AGREEMENT_THRESHOLD:g} %"
+        )
+    spiral = spiral_sign_agreement(frame)
+    if not spiral == 1.0:
+        misses["spiral sign"] = (
+            f"spiral sign: {100 * spiral:.3g} % of the designs agree on spiral stability, not all"
         )
     return misses
 

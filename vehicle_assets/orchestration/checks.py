@@ -121,29 +121,44 @@ def _validation_check(name: str, what: str, keys: str) -> AssetChecksDefinition:
         asset=VALIDATION_ASSET,
         name=name,
         description=f"{what} of the network-backed model against the physics-backed one meet "
-        "issue 9's goals (dynamics.validation.THRESHOLDS, LEVEL_AGREEMENT_THRESHOLD) at cruise "
-        "and at approach; the metadata and the description name each metric that misses.",
+        "the network-fidelity goals (dynamics.validation.THRESHOLDS, the Level agreements, the "
+        "spiral sign) at cruise and at approach; the metadata and the description name each "
+        "metric that misses.",
     )
     def check(dynamic_model_validation: pd.DataFrame) -> AssetCheckResult:
         from vehicle_assets.dynamics import validation
 
         metrics = {
             "trim": validation.TRIM_METRICS,
-            "modes": (*validation.FREQUENCY_METRICS, *validation.DAMPING_METRICS),
-            "levels": ("levels",),
+            "modes": (
+                *validation.FREQUENCY_METRICS,
+                *validation.DAMPING_METRICS,
+                "roll_time_constant_s",
+                "spiral sign",
+            ),
+            "levels": ("levels", "airplane levels"),
         }[keys]
         limits = {
-            t.metric: f"{t.limit:g} {t.unit}".strip() if t.error == "absolute" else f"{t.limit:.0%}"
+            (t.metric if t.statistic == "p90" else f"{t.metric} ({t.statistic})"): (
+                f"{t.limit:g} {t.unit}".strip() if t.error == "absolute" else f"{t.limit:.0%}"
+            )
             for t in validation.THRESHOLDS
             if t.metric in metrics
         }
         if keys == "levels":
             limits["levels"] = f"{validation.LEVEL_AGREEMENT_THRESHOLD:.0%} of the modes agree"
+            limits["airplane levels"] = (
+                f"{validation.AIRPLANE_LEVEL_AGREEMENT_THRESHOLD:.0%} of the airplanes agree"
+            )
+        if keys == "modes":
+            limits["spiral sign"] = "every design"
         misses = {}
         for condition, part in validation.by_condition(dynamic_model_validation).items():
             found = validation.threshold_misses(part)
             misses |= {
-                f"{condition}: {m}": f"{condition}: {found[m]}" for m in metrics if m in found
+                f"{condition}: {m}": f"{condition}: {text}"
+                for m, text in found.items()
+                if m.split(" (")[0] in metrics
             }
         missed = ", ".join(misses) or "none"
         return AssetCheckResult(

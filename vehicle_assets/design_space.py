@@ -483,15 +483,41 @@ METAMODEL_INPUTS: dict[str, list[str]] = {
 """Each metamodel's inputs, in the order its network takes them."""
 
 
-def sample_cases(kind: str, n: int, method: str = "random", seed: int = 0) -> pd.DataFrame:
+def case_variables(kind: str, extra: Sequence[str] = ()) -> list[str]:
+    """The variables `kind`'s cases vary: CASE_VARIABLES[kind] with the design variables `extra`
+    added among its design variables, in Table 1's order (then the operating ones)."""
+    if kind not in CASE_VARIABLES:
+        raise DesignSpaceError(f"case kind {kind!r} is not one of {sorted(CASE_VARIABLES)}")
+    check_names(extra, tuple(DESIGN_VARIABLES), "design variable", f"extra variables of {kind}")
+    varied = set(CASE_VARIABLES[kind]) | set(extra)
+    return [n for n in DESIGN_VARIABLES if n in varied] + [
+        n for n in CASE_VARIABLES[kind] if n not in DESIGN_VARIABLES
+    ]
+
+
+def metamodel_inputs(output: str, extra: Sequence[str] = ()) -> list[str]:
+    """`output`'s network inputs: METAMODEL_INPUTS[output] with the design variables `extra`
+    added among its design inputs, in Table 1's order."""
+    base = METAMODEL_INPUTS[output]
+    check_names(extra, tuple(DESIGN_VARIABLES), "design variable", f"extra inputs of {output}")
+    wanted = set(base) | set(extra)
+    return [n for n in DESIGN_VARIABLES if n in wanted] + [
+        n for n in base if n not in DESIGN_VARIABLES
+    ]
+
+
+def sample_cases(
+    kind: str, n: int, method: str = "random", seed: int = 0, extra: Sequence[str] = ()
+) -> pd.DataFrame:
     """`n` cases of a disciplinary run: the kind's variables sampled, the rest at baseline or zero.
 
     Columns are every design variable, then the operating variables the kind needs, then
-    `case_id`; the paper sampled plainly at random, which stays the default.
+    `case_id`; the paper sampled plainly at random, which stays the default. extra: design
+    variables varied beyond the paper's columns for this kind (`case_variables`).
     """
-    if kind not in CASE_VARIABLES:
+    varied = case_variables(kind, extra) if extra else CASE_VARIABLES.get(kind)
+    if varied is None:
         raise DesignSpaceError(f"case kind {kind!r} is not one of {sorted(CASE_VARIABLES)}")
-    varied = CASE_VARIABLES[kind]
     drawn = sample(n, varied, method=method, seed=seed, bounds=CASE_SAMPLING_BOUNDS.get(kind))
     frame = pd.DataFrame(index=range(n))
     if kind != "propulsion":

@@ -340,7 +340,7 @@ def threshold_misses(frame: pd.DataFrame) -> dict[str, str]:
             f"below {100 * AIRPLANE_LEVEL_AGREEMENT_THRESHOLD:g} %"
         )
     spiral = spiral_sign_agreement(frame)
-    if not spiral == 1.0:
+    if spiral != 1.0:
         misses["spiral sign"] = (
             f"spiral sign: {100 * spiral:.3g} % of the designs agree on spiral stability, not all"
         )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pandas as pd
 
@@ -37,12 +39,19 @@ def split_counts(valid_cases: int, train: int, validation: int) -> tuple[int, in
     return min(train, valid_cases - validation), validation
 
 
-def build_training_set(output: str, run: pd.DataFrame, train: int, validation: int) -> pd.DataFrame:
+def build_training_set(
+    output: str,
+    run: pd.DataFrame,
+    train: int,
+    validation: int,
+    inputs: Sequence[str] | None = None,
+) -> pd.DataFrame:
     """Inputs, target and split of one output, from the valid cases of its run, in case order;
     with the target's slopes (`slope_column`) with respect to the inputs SLOPE_INPUTS names for
-    the output, from the run's derivative columns (`d<column>_d<input>`)."""
+    the output, from the run's derivative columns (`d<column>_d<input>`). inputs: the network's
+    inputs (default METAMODEL_INPUTS[output], the paper's; a training policy may add some)."""
     source = OUTPUT_SOURCES[output]
-    inputs = METAMODEL_INPUTS[output]
+    inputs = list(METAMODEL_INPUTS[output] if inputs is None else inputs)
     slope_sources = {name: f"d{source.column}_d{name}" for name in SLOPE_INPUTS.get(output, ())}
     needed = [*inputs, source.column, "valid", *slope_sources.values()]
     missing = [c for c in needed if c not in run]

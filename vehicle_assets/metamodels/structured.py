@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -46,14 +46,18 @@ def term_name(output: str, multiplier: str) -> str:
     return f"d{output}_d{multiplier}"
 
 
-def symmetric_inputs(output: str) -> list[str]:
-    """The inputs of each term's network: the output's inputs less the antisymmetric ones."""
-    return [n for n in METAMODEL_INPUTS[output] if n not in ANTISYMMETRIC_INPUTS]
+def symmetric_inputs(output: str, inputs: Sequence[str] | None = None) -> list[str]:
+    """The inputs of each term's network: the output's inputs (default METAMODEL_INPUTS[output])
+    less the antisymmetric ones."""
+    names = METAMODEL_INPUTS[output] if inputs is None else inputs
+    return [n for n in names if n not in ANTISYMMETRIC_INPUTS]
 
 
-def multipliers(output: str) -> list[str]:
-    """The antisymmetric inputs of `output`, in its input order: one term each."""
-    return [n for n in METAMODEL_INPUTS[output] if n in ANTISYMMETRIC_INPUTS]
+def multipliers(output: str, inputs: Sequence[str] | None = None) -> list[str]:
+    """The antisymmetric inputs of `output` (default METAMODEL_INPUTS[output]), in their order:
+    one term each."""
+    names = METAMODEL_INPUTS[output] if inputs is None else inputs
+    return [n for n in names if n in ANTISYMMETRIC_INPUTS]
 
 
 @dataclass
@@ -199,13 +203,17 @@ def load_any(directory: str | Path) -> Model | StructuredModel:
 
 
 def assemble(
-    output: str, term_models: Mapping[str, Model], metadata: Mapping[str, Any] | None = None
+    output: str,
+    term_models: Mapping[str, Model],
+    metadata: Mapping[str, Any] | None = None,
+    inputs: Sequence[str] | None = None,
 ) -> StructuredModel:
-    """The structured model of `output` from its terms' models ({multiplier: Model})."""
+    """The structured model of `output` from its terms' models ({multiplier: Model}), on the
+    inputs `inputs` (default METAMODEL_INPUTS[output])."""
     names = {term_name(output, m): model for m, model in term_models.items()}
     return StructuredModel(
         output,
-        list(METAMODEL_INPUTS[output]),
+        list(METAMODEL_INPUTS[output] if inputs is None else inputs),
         names,
         {term_name(output, m): m for m in term_models},
         dict(metadata or {}),
@@ -254,12 +262,13 @@ def structured_search(
     output's StructuredModel; seed(term name) gives each term's search seed."""
     import time
 
-    from vehicle_assets.metamodels.datasets import arrays
+    from vehicle_assets.metamodels.datasets import arrays, input_names
     from vehicle_assets.metamodels.nh_search import nh_search
 
     start = time.perf_counter()
+    full_inputs = input_names(training_set)
     results, names = {}, {}
-    for multiplier in multipliers(output):
+    for multiplier in multipliers(output, full_inputs):
         name = term_name(output, multiplier)
         frame = structured_training_set(training_set, multiplier)
         X, y, inputs = arrays(frame, "train")
@@ -283,7 +292,7 @@ def structured_search(
         models = {
             m: Model(pick(r), names[m], term_name(output, m), meta) for m, r in results.items()
         }
-        return assemble(output, models, meta)
+        return assemble(output, models, meta, full_inputs)
 
     retrains = min(len(r.ensemble) for r in results.values())
     return StructuredSearchResult(

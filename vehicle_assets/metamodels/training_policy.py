@@ -62,6 +62,7 @@ class TrainingPolicy:
     structured_algorithm: str = "lm"
     structured_search: SearchBudget | None = None
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
+    extra_case_variables: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         named = {self.default_algorithm, self.structured_algorithm}
@@ -76,6 +77,18 @@ class TrainingPolicy:
     def structured(self, output: str) -> bool:
         """Whether `output` is trained as a structured metamodel."""
         return output in self.structured_outputs
+
+    def case_extras(self, kind: str) -> tuple[str, ...]:
+        """Design variables `kind`'s cases vary beyond the paper's Table 1 columns."""
+        return tuple(self.extra_case_variables.get(kind, ()))
+
+    def inputs(self, output: str) -> list[str]:
+        """`output`'s network inputs: the paper's, plus its run's extra design variables."""
+        from vehicle_assets.design_space import metamodel_inputs
+        from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES
+
+        kind = OUTPUT_SOURCES[output].run.removesuffix("_runs")
+        return metamodel_inputs(output, self.case_extras(kind))
 
     def slope_weight(self, output: str) -> float:
         """The weight of `output`'s slopes in its networks' loss (0: values only)."""
@@ -105,13 +118,17 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     name="dynamic",
     structured_outputs=("CY", "Cl", "Cn"),
     structured_search=SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3),
+    extra_case_variables={"lateral_aero": ("vtail_position",)},
 )
 """The default: the lateral coefficients as structured metamodels of their stability and control
 derivatives (the dutch roll, roll and spiral modes depend on those, not on the values), each
 derivative's network by trainlm (300 epochs) over Nh 8, 16, 24 with the paper's stopping rule and
-three retrains; everything else as the paper. Measured on the paper-scale training sets: Cn_beta
-at symmetric flight to R 0.9998 (Nh 16) against 0.994 for the slope of the value network; see the
-closing note of issue 10 for the modes."""
+three retrains; the fin's position, which the paper's Table 1 holds fixed in the lateral runs,
+varied there and an input of the lateral networks (its arm sets Cn_beta: with it at the baseline,
+the paper-scale structured Cn_beta matches the lattice's to about 1 % on fresh cruise designs;
+with it varied as Table 1 varies it and unseen, both networks miss by up to 60 %); everything
+else as the paper. Measured on the paper-scale training sets: Cn_beta in symmetric flight to R
+0.9998 (Nh 16) against 0.994 for the slope of the value network."""
 
 TRAINING_PROFILES: Mapping[str, TrainingPolicy] = MappingProxyType(
     {"paper": PAPER_TRAINING_POLICY, "dynamic": DYNAMIC_TRAINING_POLICY}

@@ -816,7 +816,10 @@ def evaluate_with_derivatives_batch(
     design_space.check_names(wrt, tuple(DERIVATIVE_STEPS), "condition", "wrt")
     design_space.check_names(coefficients, COEFFICIENTS, "coefficient", "coefficients")
     design_space.check_names(zero_at, CONDITION_KEYS, "condition", "zero_at")
-    conditions = conditions.reset_index(drop=True)
+    conditions = conditions.reset_index(drop=True).copy()
+    for name in (*wrt, *zero_at):
+        if name not in conditions:
+            conditions[name] = 0.0  # absent conditions are 0, as evaluate_batch reads them
     stacked_c = [conditions]
     about = conditions.copy()
     for name in zero_at:

@@ -5,19 +5,23 @@ from dagster import AssetExecutionContext, asset
 
 from vehicle_assets import design_space
 from vehicle_assets.orchestration.aircraft import AircraftResource
-from vehicle_assets.orchestration.resources import ScaleResource
+from vehicle_assets.orchestration.resources import ScaleResource, TrainingResource
 from vehicle_assets.orchestration.seeds import CASE_SEEDS
 from vehicle_assets.physics.propulsion import airplane_deck
 
 
 def _cases(
-    context: AssetExecutionContext, aircraft: AircraftResource, kind: str, n: int
+    context: AssetExecutionContext,
+    aircraft: AircraftResource,
+    kind: str,
+    n: int,
+    extra: tuple[str, ...] = (),
 ) -> pd.DataFrame:
-    frame = design_space.sample_cases(kind, n, method="random", seed=CASE_SEEDS[kind])
+    frame = design_space.sample_cases(kind, n, method="random", seed=CASE_SEEDS[kind], extra=extra)
     context.add_output_metadata(
         {
             "cases": n,
-            "varied": ", ".join(design_space.CASE_VARIABLES[kind]),
+            "varied": ", ".join(design_space.case_variables(kind, extra)),
             "method": "random",
             **aircraft.metadata(),
         }
@@ -35,10 +39,15 @@ def longitudinal_aero_cases(
 
 @asset(group_name="design")
 def lateral_aero_cases(
-    context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
+    context: AssetExecutionContext,
+    aircraft: AircraftResource,
+    scale: ScaleResource,
+    training: TrainingResource,
 ) -> pd.DataFrame:
-    """Random configurations and conditions for CY, Cl and Cn (Table 1's lateral set + rates)."""
-    return _cases(context, aircraft, "lateral_aero", scale.profile().aero_cases)
+    """Random configurations and conditions for CY, Cl and Cn (Table 1's lateral set + rates, and
+    the fin's position where the training profile varies it)."""
+    extra = training.policy().case_extras("lateral_aero")
+    return _cases(context, aircraft, "lateral_aero", scale.profile().aero_cases, extra)
 
 
 @asset(group_name="design")

@@ -49,11 +49,14 @@ def _training_set_asset(output: str) -> AssetsDefinition:
         context: AssetExecutionContext,
         aircraft: AircraftResource,
         scale: ScaleResource,
+        training: TrainingResource,
         run: pd.DataFrame,
     ):
         usable = int(run["valid"].astype(bool).sum())
         train, validation = split_sizes(output, scale.profile(), usable)
-        frame = build_training_set(output, run, train, validation)
+        frame = build_training_set(
+            output, run, train, validation, inputs=training.policy().inputs(output)
+        )
         counts = frame[SPLIT].value_counts().to_dict()
         context.add_output_metadata(
             {

@@ -94,7 +94,9 @@ def _client(smoke_home):
     return MlflowClient(tracking_uri=uri, registry_uri=uri)
 
 
-def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home):
+def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home, tmp_path):
+    """One run per output's search, no child run per network: each trained network is a row of
+    the run's `trained_networks.csv` and its loss (<= 200 epochs kept) in `training_curves.csv`."""
     client = _client(smoke_home)
     experiment = client.get_experiment_by_name("vehicle_assets")
     parents = client.search_runs([experiment.experiment_id], "tags.kind = 'nh_search'")
@@ -110,13 +112,17 @@ def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home):
         children = client.search_runs(
             [experiment.experiment_id], f"tags.mlflow.parentRunId = '{parent.info.run_id}'"
         )
-        searched = len(summary["curve"]["hidden"]) * SMOKE.repeats
-        assert len(children) == searched + SMOKE.retrains
-    child = children[0]
-    history = client.get_metric_history(child.info.run_id, "train_mse_scaled")
-    assert len(history) >= int(child.data.metrics["epochs_run"])
-    losses = [m.value for m in sorted(history, key=lambda m: m.step)]
-    assert losses[-1] < losses[0]
+        assert children == []
+    folder = client.download_artifacts(parent.info.run_id, "", str(tmp_path))
+    trained = pd.read_csv(f"{folder}/trained_networks.csv")
+    searched = len(summary["curve"]["hidden"]) * SMOKE.repeats
+    assert len(trained) == searched + SMOKE.retrains
+    curves = pd.read_csv(f"{folder}/training_curves.csv")
+    for (_, _, _), curve in curves.groupby(["phase", "hidden", "repeat"]):
+        assert 2 <= len(curve) <= 200
+        losses = curve.sort_values("epoch")["train_mse_scaled"].to_numpy()
+        assert losses[-1] < losses[0]
+    assert len(curves.groupby(["phase", "hidden", "repeat"])) == len(trained)
 
 
 def test_champions_load_without_pickles_and_reproduce_their_validation_error(

@@ -238,3 +238,50 @@ def test_figure_labels_name_mode_columns():
     from vehicle_assets.uncertainty.report import HQ_METRICS
 
     assert set(HQ_METRICS) <= set(MODE_COLUMNS)
+
+
+def test_the_written_report_renders_without_its_folder(report, tmp_path):
+    """report.html holds every figure inline; report.md links them where told (else beside
+    it); every figure is at most MAX_FIGURE_WIDTH_PX wide; no table has over 6 value columns."""
+    import base64
+    import re
+    import struct
+
+    from vehicle_assets.uncertainty.report import inline_markdown, write_report
+    from vehicle_assets.uncertainty.report.figures import MAX_FIGURE_WIDTH_PX
+
+    def width(png: bytes) -> int:
+        return struct.unpack(">I", png[16:20])[0]
+
+    links = {
+        name: f"https://mlflow.example/get-artifact?path={name}.png" for name in report.figures
+    }
+    files = write_report(report, tmp_path, figure_links=links)
+    markdown = files["report"].read_text()
+    for name, link in links.items():
+        assert f"![{name}]({link})" in markdown
+        assert 300 < width(files[f"figure_{name}"].read_bytes()) <= MAX_FIGURE_WIDTH_PX
+    page = files["html"].read_text()
+    inline = re.findall(r'<img src="data:image/png;base64,([^"]+)"', page)
+    assert len(inline) == len(report.figures) >= 3
+    assert all(width(base64.b64decode(data)) <= MAX_FIGURE_WIDTH_PX for data in inline)
+    assert inline_markdown(report, tmp_path).count("data:image/png;base64,") == len(inline)
+    for line in markdown.splitlines():
+        if line.startswith("|"):
+            assert line.count("|") - 2 <= 6, line
+
+
+def test_many_distinct_reasons_are_listed_up_to_twelve(report):
+    """A reason that quotes its sample's numbers is one per sample: the page lists the twelve
+    most frequent and counts the rest, so it stays short."""
+    from dataclasses import replace
+
+    from vehicle_assets.uncertainty.report import render_markdown
+
+    excluded = {f"trim: needs beta_deg = {5 + i / 1000:.3f}": 1 for i in range(40)}
+    excluded["trim failed"] = 7
+    page = render_markdown(replace(report, excluded=excluded))
+    listed = [line for line in page.splitlines() if line.startswith("- ") and "trim" in line]
+    assert listed[0] == "- 7: trim failed"
+    assert len(listed) == 12
+    assert "- 29: 29 other reasons" in page

@@ -8,6 +8,7 @@ import pandas as pd
 from dagster import ConfigurableIOManager, InputContext, OutputContext
 
 from vehicle_assets.orchestration.home import data_dir
+from vehicle_assets.orchestration.plots import frame_metadata
 
 
 def _json_default(value: Any) -> Any:
@@ -37,6 +38,7 @@ class AssetStorage(ConfigurableIOManager):
             obj.to_parquet(temporary)
             temporary.replace(stem.with_suffix(".parquet"))
             stem.with_suffix(".json").unlink(missing_ok=True)
+            context.add_output_metadata(frame_metadata(obj))
         elif isinstance(obj, dict | list):
             temporary = stem.with_suffix(".json.tmp")
             temporary.write_text(json.dumps(obj, indent=1, default=_json_default))

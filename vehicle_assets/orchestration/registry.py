@@ -1,5 +1,10 @@
-"""Registered networks: register a trained model as `vehicle_assets.<output>`, resolve the
+"""Registered networks: log a trained model as an MLflow pyfunc (from code: `pyfunc_model.py`,
+the weights and JSON as its artifact), register it as `vehicle_assets.<output>`, resolve the
 `champion` alias to a version, and load a version (and the ensemble trained beside it).
+
+A version loads two ways that predict the same: `load_version` (the project's loader: weights and
+JSON, checksums verified) and `mlflow.pyfunc.load_model("models:/vehicle_assets.<output>@champion")`
+(which runs the same loader inside MLflow's pyfunc; `mlflow models serve` serves it).
 
 Downloads go to temporary folders that are removed once the weights are read into memory. A
 version that cannot be loaded (missing artifact, corrupt or tampered files) raises
@@ -11,6 +16,7 @@ from __future__ import annotations
 import tempfile
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
+from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -18,19 +24,86 @@ from vehicle_assets.orchestration.concurrency import share_cores
 from vehicle_assets.orchestration.resources import MLflowTracking, retry_locked
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from vehicle_assets.metamodels.model import Model
 
 CHAMPION = "champion"
 MODEL_ARTIFACT_PATH = "model"
 ENSEMBLE_ARTIFACT_PATH = "ensemble"
+PYFUNC_MODEL_FILE = Path(__file__).with_name("pyfunc_model.py")
+"""The models-from-code file MLflow copies into every logged network and runs to load it."""
+REQUIREMENTS = ("mlflow", "numpy", "pandas", "torch")
+"""What the pyfunc imports beside vehicle_assets, pinned to the versions that logged it."""
 
 
 def registered_name(output: str) -> str:
     return f"vehicle_assets.{output}"
 
 
-def register_champion(tracking: MLflowTracking, output: str, run_id: str) -> str:
-    """Register the model artifacts of `run_id` as a new version and point `champion` at it."""
+def _pip_requirements() -> list[str]:
+    """The serving environment: this project and the libraries the pyfunc imports, pinned (so
+    MLflow does not load the model in a subprocess to infer them)."""
+    from vehicle_assets import __version__
+
+    return [f"vehicle_assets=={__version__}"] + [
+        f"{name}=={metadata.version(name)}" for name in REQUIREMENTS
+    ]
+
+
+def log_pyfunc_network(
+    tracking: MLflowTracking,
+    run_id: str,
+    model: Model,
+    model_folder: Path,
+    input_example: pd.DataFrame,
+) -> tuple[str, str]:
+    """Log the network saved in `model_folder` (weights.npz + metadata.json) as an MLflow pyfunc
+    model of run `run_id`, built from code (no pickle), with its signature (the named input
+    columns as doubles, the (n,) prediction) and `input_example`: (model id, model URI)."""
+    import mlflow
+    from mlflow.models import Model as MLflowModel
+    from mlflow.models import infer_signature
+
+    from vehicle_assets.orchestration.pyfunc_model import NETWORK_ARTIFACT
+
+    example = input_example[model.input_names].astype("float64")
+    signature = infer_signature(example, model.predict(example))
+    with _fluent_tracking_uri(tracking):
+        info = retry_locked(
+            lambda: MLflowModel.log(
+                artifact_path=None,
+                name=model.output_name,
+                flavor=mlflow.pyfunc,
+                run_id=run_id,
+                python_model=str(PYFUNC_MODEL_FILE),
+                artifacts={NETWORK_ARTIFACT: str(model_folder)},
+                signature=signature,
+                input_example=example,
+                pip_requirements=_pip_requirements(),
+                tags={"output": model.output_name},
+                flavor_name="python_model",
+            )
+        )
+    return info.model_id, info.model_uri
+
+
+@contextmanager
+def _fluent_tracking_uri(tracking: MLflowTracking) -> Iterator[None]:
+    """MLflow's global tracking URI set to `tracking`'s for the block (logging a model and
+    resolving a `models:/<id>` source read it), the previous one restored after."""
+    from mlflow.tracking._tracking_service.utils import _use_tracking_uri
+
+    with _use_tracking_uri(tracking.resolved_tracking_uri()):
+        yield
+
+
+def register_champion(
+    tracking: MLflowTracking, output: str, run_id: str, model_id: str | None = None
+) -> str:
+    """Register a new version of `output` and point `champion` at it: the logged pyfunc model
+    `model_id` of `run_id` (see `log_pyfunc_network`), or without one the run's `model` artifact
+    folder (weights and JSON only)."""
     client = tracking.client()
     name = registered_name(output)
     if retry_locked(lambda: client.search_registered_models(f"name = '{name}'")) == []:
@@ -39,14 +112,30 @@ def register_champion(tracking: MLflowTracking, output: str, run_id: str) -> str
         except Exception as error:
             if "already exists" not in str(error).lower():
                 raise
-    source = f"{client.get_run(run_id).info.artifact_uri}/{MODEL_ARTIFACT_PATH}"
-    version = retry_locked(
-        lambda: client.create_model_version(
-            name, source=source, run_id=run_id, tags={"output": output}
+    if model_id is None:
+        source = f"{client.get_run(run_id).info.artifact_uri}/{MODEL_ARTIFACT_PATH}"
+    else:
+        source = f"models:/{model_id}"
+    with _fluent_tracking_uri(tracking):
+        version = retry_locked(
+            lambda: client.create_model_version(
+                name, source=source, run_id=run_id, tags={"output": output}, model_id=model_id
+            )
         )
-    )
     retry_locked(lambda: client.set_registered_model_alias(name, CHAMPION, version.version))
     return str(version.version)
+
+
+def ui_base(tracking: MLflowTracking) -> str:
+    """The MLflow UI's address: the tracking server, or for a local store the `mlflow ui`
+    default port that `vehicle-assets ui` uses (as `MLflowTracking.run_link`)."""
+    uri = tracking.resolved_tracking_uri()
+    return (uri if uri.startswith("http") else "http://127.0.0.1:5000").rstrip("/")
+
+
+def model_version_link(tracking: MLflowTracking, output: str, version: str) -> str:
+    """A link to registered version `version` of `output` in the MLflow UI."""
+    return f"{ui_base(tracking)}/#/models/{registered_name(output)}/versions/{version}"
 
 
 def champion_version(tracking: MLflowTracking, output: str, alias: str = CHAMPION) -> str:
@@ -103,12 +192,14 @@ def _version_artifact(
         naming_version(output, str(version)),
         tempfile.TemporaryDirectory(prefix=f"vehicle_assets_{output}_{prefix}") as folder,
     ):
-        yield _downloaded(
-            what,
-            lambda: download_artifacts(
-                **where, dst_path=folder, tracking_uri=tracking.resolved_tracking_uri()
-            ),
-        )
+        with _fluent_tracking_uri(tracking):  # a `models:/<id>` source resolves through it
+            local = _downloaded(
+                what,
+                lambda: download_artifacts(
+                    **where, dst_path=folder, tracking_uri=tracking.resolved_tracking_uri()
+                ),
+            )
+        yield local
 
 
 def load_version(output: str, version: str, tracking: MLflowTracking | None = None) -> Model:

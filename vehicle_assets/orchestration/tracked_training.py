@@ -1,15 +1,23 @@
 """The MLflow side of an output's Nh search: run it, track every training, register the best.
 
-A parent run per output (tag `output=<name>`) holds the chosen network's metrics and figures and
-the registered model; a child run per trained network (each (Nh, repeat) of the search and each of
-the retrains) holds its parameters, metrics and per-epoch training loss. Which trainer, epochs and
-seed each output gets is the core's `TrainingPolicy`.
+One run per output (tag `output=<name>`, MLflow's source tags, the training and validation
+splits as datasets) holds the chosen network's metrics (raw and normalised, so outputs compare),
+its training loss (<= 200 points), the figures, the ensemble and the champion, logged as an MLflow
+pyfunc model and registered. Every trained network (each (Nh, repeat) of the search and each
+retrain) is a row of the `trained_networks.csv` table artifact (its errors, raw and normalised,
+and when its tensor run started and ended) and its downsampled loss is in `training_curves.csv`:
+no child run per network, so the runs table's first page lists every output's search, and the
+store grows by a few hundred metric rows per output instead of one row per epoch per network.
+Which trainer, epochs and seed each output gets is the core's `TrainingPolicy`.
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
 import tempfile
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -18,18 +26,36 @@ import pandas as pd
 import torch
 from mlflow.entities import Metric, Param
 
-from vehicle_assets.metamodels.datasets import arrays
+from vehicle_assets.metamodels.datasets import SPLIT, TARGET, arrays
 from vehicle_assets.metamodels.error_metrics import error_metrics, error_metrics_batch
 from vehicle_assets.metamodels.error_model import error_figure
 from vehicle_assets.metamodels.model import Model
 from vehicle_assets.metamodels.nh_search import NhSearchResult, nh_search
 from vehicle_assets.metamodels.training_policy import PAPER_TRAINING_POLICY, TrainingPolicy
 from vehicle_assets.orchestration.plots import markdown_image, new_figure, png_bytes
-from vehicle_assets.orchestration.registry import MODEL_ARTIFACT_PATH, register_champion
+from vehicle_assets.orchestration.registry import (
+    MODEL_ARTIFACT_PATH,
+    log_pyfunc_network,
+    register_champion,
+)
 from vehicle_assets.orchestration.resources import MLflowTracking, retry_locked
 from vehicle_assets.orchestration.scale import ScaleProfile
 
-METRICS_PER_BATCH = 1000
+CURVE_POINTS = 200
+HEADLINE_METRICS = (
+    "validation_mae",
+    "validation_mae_pct_range",
+    "validation_r",
+    "train_mae",
+    "train_mae_pct_range",
+    "rse_validation_mae",
+    "rse_validation_r",
+    "rse_to_network_mae_ratio",
+    "search_wall_time_s",
+    "ensemble_validation_std_mean",
+)
+"""The parent run's metrics: the chosen network's (the champion's), never the last Nh's."""
+"""The most epochs of a network's training loss that are stored (evenly spaced, ends kept)."""
 
 
 def _nh_curve_figure(output: str, curve: pd.DataFrame, quadratic: dict, optimum: int):
@@ -66,47 +92,116 @@ def nh_curve_markdown(summary: dict) -> str:
     return markdown_image(figure, f"Nh search for {summary['output']}")
 
 
-def _metric_batches(client, run_id: str, key: str, values: np.ndarray) -> None:
-    stamp = int(time.time() * 1000)
-    metrics = [Metric(key, float(v), stamp, step) for step, v in enumerate(values)]
-    for first in range(0, len(metrics), METRICS_PER_BATCH):
-        batch = metrics[first : first + METRICS_PER_BATCH]
-        retry_locked(lambda batch=batch: client.log_batch(run_id, metrics=batch))
+def downsampled_curve(values: np.ndarray, points: int = CURVE_POINTS) -> pd.DataFrame:
+    """At most `points` (epoch, value) pairs of a per-epoch curve, evenly spaced in epoch with the
+    first and the last epoch kept: what is stored of every network's training loss."""
+    values = np.asarray(values, dtype=float).reshape(-1)
+    if len(values) == 0:
+        return pd.DataFrame({"epoch": np.zeros(0, dtype=int), "value": np.zeros(0)})
+    epochs = np.unique(np.linspace(0, len(values) - 1, min(points, len(values))).round())
+    epochs = epochs.astype(int)
+    return pd.DataFrame({"epoch": epochs, "value": values[epochs]})
 
 
-def _log_children(
-    client, experiment: str, parent_id: str, output: str, result: NhSearchResult
-) -> None:
-    for record in result.records.itertuples(index=False):
-        child = retry_locked(
-            lambda record=record: client.create_run(
-                experiment,
-                run_name=f"{output} Nh={record.hidden} {record.phase} {record.repeat}",
-                tags={"mlflow.parentRunId": parent_id, "output": output, "phase": record.phase},
+def _normalised(frame: pd.DataFrame, target_range: float, rse_mae: float) -> pd.DataFrame:
+    """The trained networks' errors comparable across outputs: MAE as % of the target's range
+    and the response surface's MAE over the network's (the RSE ratio: > 1, the network is
+    better), beside the raw MAE in the output's units and R."""
+    percent = 100.0 / target_range if target_range > 0 else np.nan
+    return frame.assign(
+        val_mae_pct_range=frame["val_mae"] * percent,
+        train_mae_pct_range=frame["train_mae"] * percent,
+        rse_to_network_mae_ratio=rse_mae / frame["val_mae"].where(frame["val_mae"] > 0),
+    )
+
+
+def _trained_networks(
+    result: NhSearchResult, target_range: float, rse_mae: float, timings: dict
+) -> pd.DataFrame:
+    """One row per trained network (each (Nh, repeat) of the search and each retrain): its raw
+    and normalised errors and when its tensor run started and ended (UTC; the networks of one
+    tensor run train together)."""
+    frame = _normalised(result.records, target_range, rse_mae)
+    keys = zip(frame["phase"], frame["hidden"], strict=True)
+    spans = [timings.get((phase, int(hidden))) for phase, hidden in keys]
+    for column, index in (("started_at", 0), ("ended_at", 1)):
+        stamps = [np.nan if span is None else span[index] for span in spans]
+        frame[column] = pd.to_datetime(stamps, unit="s", utc=True)
+    return frame
+
+
+def _training_curves(result: NhSearchResult) -> pd.DataFrame:
+    """Every network's per-epoch training loss, downsampled to <= CURVE_POINTS epochs each."""
+    parts = [
+        downsampled_curve(history).assign(phase=phase, hidden=hidden, repeat=repeat)
+        for (phase, hidden, repeat), history in result.histories.items()
+    ]
+    columns = ["phase", "hidden", "repeat", "epoch", "value"]
+    frame = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=columns)
+    return frame[columns].rename(columns={"value": "train_mse_scaled"})
+
+
+def _timed(progress: Callable[[str, dict], None], timings: dict) -> Callable[[str, dict], None]:
+    """`progress` that also records, per (phase, Nh), when each tensor run started and ended:
+    nh_search calls it after every tensor run, so a run spans from the call before it."""
+    last = [time.time()]
+
+    def report(stage: str, info: dict) -> None:
+        now = time.time()
+        hidden = info.get("hidden")
+        for h in hidden if isinstance(hidden, list | tuple) else [hidden]:
+            if h is not None:
+                timings[(stage, int(h))] = (last[0], now)
+        last[0] = now
+        progress(stage, info)
+
+    return report
+
+
+def source_tags() -> dict[str, str]:
+    """MLflow's source tags for a run this code makes: the module, and the git commit of the
+    checkout it runs from where it is one."""
+    tags = {
+        "mlflow.source.name": __name__,
+        "mlflow.source.type": "JOB",
+        "mlflow.user": os.environ.get("USER", "vehicle_assets"),
+    }
+    folder = Path(__file__).resolve().parent
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=folder,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return tags
+    if commit:
+        tags["mlflow.source.git.commit"] = commit
+    return tags
+
+
+def _log_datasets(client, run_id: str, output: str, training_set: pd.DataFrame) -> None:
+    """The training and validation splits as MLflow datasets (schema, profile, digest) of the
+    run, the target column named."""
+    import mlflow.data
+    from mlflow.entities import DatasetInput, InputTag
+    from mlflow.utils.mlflow_tags import MLFLOW_DATASET_CONTEXT
+
+    inputs = []
+    for split, context in (("train", "training"), ("validation", "validation")):
+        part = training_set[training_set[SPLIT] == split].drop(columns=[SPLIT])
+        with warnings.catch_warnings():  # the integer case_id column: never missing here
+            warnings.filterwarnings("ignore", "Hint: Inferred schema contains integer")
+            dataset = mlflow.data.from_pandas(
+                part.reset_index(drop=True), name=f"training_set_{output}.{split}", targets=TARGET
             )
+        inputs.append(
+            DatasetInput(dataset._to_mlflow_entity(), [InputTag(MLFLOW_DATASET_CONTEXT, context)])
         )
-        run_id = child.info.run_id
-        stamp = int(time.time() * 1000)
-        params = [
-            Param("hidden_neurons", str(record.hidden)),
-            Param("repeat", str(record.repeat)),
-            Param("phase", record.phase),
-            Param("algorithm", result.options["algorithm"]),
-            Param("epochs", str(result.options["epochs"])),
-            Param("n_parameters", str(record.n_parameters)),
-        ]
-        metrics = [
-            Metric("validation_mae", record.val_mae, stamp, 0),
-            Metric("validation_r", record.val_r, stamp, 0),
-            Metric("train_mae", record.train_mae, stamp, 0),
-            Metric("wall_time_s", record.wall_time_s, stamp, 0),
-            Metric("epochs_run", float(record.epochs_run), stamp, 0),
-        ]
-        retry_locked(lambda: client.log_batch(run_id, metrics=metrics, params=params))
-        history = result.histories.get((record.phase, record.hidden, record.repeat))
-        if history is not None:
-            _metric_batches(client, run_id, "train_mse_scaled", np.asarray(history))
-        retry_locked(lambda: client.set_terminated(run_id, "FINISHED"))
+    retry_locked(lambda: client.log_inputs(run_id, datasets=inputs))
 
 
 def train_and_track(
@@ -129,13 +224,14 @@ def train_and_track(
     X_val, y_val, _ = arrays(training_set, "validation")
     client = tracking.client()
     experiment = tracking.experiment_id()
+    tags = {"output": output, "kind": "nh_search", **source_tags()}
     parent = retry_locked(
-        lambda: client.create_run(
-            experiment, run_name=f"{output} Nh search", tags={"output": output, "kind": "nh_search"}
-        )
+        lambda: client.create_run(experiment, run_name=f"{output} Nh search", tags=tags)
     )
     parent_id = parent.info.run_id
+    timings: dict[tuple[str, int], tuple[float, float]] = {}
     try:
+        _log_datasets(client, parent_id, output, training_set)
         result = nh_search(
             X,
             y,
@@ -151,13 +247,15 @@ def train_and_track(
             seed=policy.seed(output),
             input_names=names,
             output_name=output,
-            progress=lambda stage, info: log(f"{output} {stage}: {info}"),
+            progress=_timed(lambda stage, info: log(f"{output} {stage}: {info}"), timings),
             num_threads=torch.get_num_threads(),
         )
         predicted = result.best.predict(X_val)
         network = error_metrics(y_val, predicted)
         train = error_metrics(y, result.best.predict(X))
         rse_mae = response_surface["validation"]["mae"]
+        target_range = float(np.ptp(np.concatenate([y, y_val])))
+        percent = 100.0 / target_range if target_range > 0 else float("nan")
         ensemble_val = np.array([member.predict(X_val) for member in result.ensemble])
         summary = {
             "output": output,
@@ -171,10 +269,12 @@ def train_and_track(
             "validation_rmse": network["rmse"],
             "validation_r": network["r"],
             "train_mae": train["mae"],
+            "validation_mae_pct_range": network["mae"] * percent,
+            "train_mae_pct_range": train["mae"] * percent,
             "rse_validation_mae": rse_mae,
             "rse_validation_r": response_surface["validation"]["r"],
             "rse_to_network_mae_ratio": rse_mae / network["mae"] if network["mae"] > 0 else None,
-            "target_range": float(np.ptp(np.concatenate([y, y_val]))),
+            "target_range": target_range,
             "ensemble_validation_mae": error_metrics_batch(y_val, ensemble_val)["mae"].tolist(),
             "ensemble_validation_std_mean": float(ensemble_val.std(axis=0).mean()),
             "search_wall_time_s": result.wall_time_s,
@@ -182,8 +282,7 @@ def train_and_track(
             "curve": result.curve.reset_index().to_dict(orient="list"),
             "quadratic": result.quadratic,
         }
-        _log_children(client, experiment, parent_id, output, result)
-        _log_parent(client, parent_id, summary, scale)
+        _log_parent(client, parent_id, summary, scale, result.best.history)
         with tempfile.TemporaryDirectory() as folder:
             root = Path(folder)
             metadata = {
@@ -212,11 +311,29 @@ def train_and_track(
             (figures / "actual_vs_predicted_and_errors.png").write_bytes(
                 png_bytes(error_figure(y_val, predicted, output))
             )
-            result.curve.to_csv(root / "nh_search_curve.csv")
-            result.records.to_csv(root / "trained_networks.csv", index=False)
+            curve = result.curve.assign(
+                val_mae_mean_pct_range=result.curve["val_mae_mean"] * percent,
+                val_mae_min_pct_range=result.curve["val_mae_min"] * percent,
+                rse_to_mean_mae_ratio=rse_mae / result.curve["val_mae_mean"],
+            )
+            curve.to_csv(root / "nh_search_curve.csv")
+            _trained_networks(result, target_range, rse_mae, timings).to_csv(
+                root / "trained_networks.csv", index=False
+            )
+            _training_curves(result).to_csv(root / "training_curves.csv", index=False)
             retry_locked(lambda: client.log_artifacts(parent_id, str(root)))
+            champion = Model(result.best, names, output, metadata)
+            model_id, model_uri = log_pyfunc_network(
+                tracking,
+                parent_id,
+                champion,
+                root / MODEL_ARTIFACT_PATH,
+                training_set[training_set[SPLIT] == "validation"].head(5),
+            )
         summary["run_id"] = parent_id
-        summary["model_version"] = register_champion(tracking, output, parent_id)
+        summary["model_id"] = model_id
+        summary["model_uri"] = model_uri
+        summary["model_version"] = register_champion(tracking, output, parent_id, model_id)
         summary["run_link"] = tracking.run_link(parent_id)
         retry_locked(lambda: client.set_terminated(parent_id, "FINISHED"))
         return summary
@@ -225,7 +342,12 @@ def train_and_track(
         raise
 
 
-def _log_parent(client, run_id: str, summary: dict, scale: ScaleProfile) -> None:
+def _log_parent(
+    client, run_id: str, summary: dict, scale: ScaleProfile, history: np.ndarray | None
+) -> None:
+    """The run's headline metrics, all the chosen network's (raw and normalised: MAE as % of the
+    target's range, R, the RSE ratio), its parameters, and its training loss downsampled to
+    <= CURVE_POINTS epochs. The search's per-Nh and per-network results are table artifacts."""
     stamp = int(time.time() * 1000)
     params = {
         "hidden_neurons": summary["hidden_neurons"],
@@ -243,17 +365,8 @@ def _log_parent(client, run_id: str, summary: dict, scale: ScaleProfile) -> None
     }
     metrics = {
         key: summary[key]
-        for key in (
-            "validation_mae",
-            "validation_r",
-            "train_mae",
-            "rse_validation_mae",
-            "rse_validation_r",
-            "rse_to_network_mae_ratio",
-            "search_wall_time_s",
-            "ensemble_validation_std_mean",
-        )
-        if summary[key] is not None
+        for key in HEADLINE_METRICS
+        if summary[key] is not None and np.isfinite(summary[key])
     }
     retry_locked(
         lambda: client.log_batch(
@@ -262,9 +375,10 @@ def _log_parent(client, run_id: str, summary: dict, scale: ScaleProfile) -> None
             params=[Param(k, str(v)) for k, v in params.items()],
         )
     )
-    curve = summary["curve"]
-    search_curve = [
-        Metric("nh_search_validation_mae", float(mae), stamp, int(hidden))
-        for hidden, mae in zip(curve["hidden"], curve["val_mae_mean"], strict=True)
-    ]
-    retry_locked(lambda: client.log_batch(run_id, metrics=search_curve))
+    if history is not None:
+        curve = downsampled_curve(history)
+        points = [
+            Metric("champion_train_mse_scaled", float(v), stamp, int(e))
+            for e, v in zip(curve["epoch"], curve["value"], strict=True)
+        ]
+        retry_locked(lambda: client.log_batch(run_id, metrics=points))

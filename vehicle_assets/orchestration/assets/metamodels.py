@@ -15,6 +15,7 @@ from dagster import AssetExecutionContext, AssetIn, AssetsDefinition, MetadataVa
 from vehicle_assets.metamodels.datasets import SPLIT, build_training_set, input_names
 from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, OUTPUTS
 from vehicle_assets.orchestration.concurrency import share_cores
+from vehicle_assets.orchestration.plots import significant
 from vehicle_assets.orchestration.resources import MLflowTracking, ScaleResource
 from vehicle_assets.orchestration.scale import ScaleProfile
 
@@ -82,6 +83,37 @@ def _response_surface_asset(output: str) -> AssetsDefinition:
     return response_surface
 
 
+def network_metadata(summary: dict, mlflow: MLflowTracking) -> dict:
+    """What a network asset shows: the chosen Nh, its errors (raw, and normalised so that outputs
+    compare) to 4 significant figures, links to its MLflow run and registered version, and the
+    Nh-search plot."""
+    from vehicle_assets.orchestration.registry import model_version_link
+    from vehicle_assets.orchestration.tracked_training import nh_curve_markdown
+
+    shown = {
+        key: significant(summary[key])
+        for key in (
+            "validation_mae",
+            "validation_mae_pct_range",
+            "validation_r",
+            "rse_validation_mae",
+            "rse_to_network_mae_ratio",
+        )
+        if summary.get(key) is not None
+    }
+    link = model_version_link(mlflow, summary["output"], summary["model_version"])
+    return {
+        "hidden_neurons": summary["hidden_neurons"],
+        **shown,
+        "model_version": summary["model_version"],
+        "mlflow_model": MetadataValue.url(link),
+        "mlflow_run": MetadataValue.url(summary["run_link"]),
+        "mlflow_run_id": summary["run_id"],
+        "search_wall_time_s": round(summary["search_wall_time_s"], 2),
+        "nh_search": MetadataValue.md(nh_curve_markdown(summary)),
+    }
+
+
 def _network_asset(output: str) -> AssetsDefinition:
     @asset(
         name=f"network_{output}",
@@ -100,29 +132,13 @@ def _network_asset(output: str) -> AssetsDefinition:
         training_set: pd.DataFrame,
         response_surface: dict,
     ) -> dict:
-        from vehicle_assets.orchestration.tracked_training import (
-            nh_curve_markdown,
-            train_and_track,
-        )
+        from vehicle_assets.orchestration.tracked_training import train_and_track
 
         share_cores()
         summary = train_and_track(
             output, training_set, response_surface, mlflow, scale.profile(), context.log.info
         )
-        context.add_output_metadata(
-            {
-                "hidden_neurons": summary["hidden_neurons"],
-                "validation_mae": summary["validation_mae"],
-                "validation_r": summary["validation_r"],
-                "rse_validation_mae": summary["rse_validation_mae"],
-                "rse_to_network_mae_ratio": summary["rse_to_network_mae_ratio"],
-                "model_version": summary["model_version"],
-                "mlflow_run": MetadataValue.url(summary["run_link"]),
-                "mlflow_run_id": summary["run_id"],
-                "search_wall_time_s": round(summary["search_wall_time_s"], 2),
-                "nh_search": MetadataValue.md(nh_curve_markdown(summary)),
-            }
-        )
+        context.add_output_metadata(network_metadata(summary, mlflow))
         return summary
 
     return network

@@ -10,6 +10,7 @@ the multiprocess executor would otherwise pay when it loads the code location.
 
 import tempfile
 from pathlib import Path
+from urllib.parse import quote
 
 import numpy as np
 import pandas as pd
@@ -28,6 +29,7 @@ from vehicle_assets.orchestration.registry import (
     load_ensemble,
     load_recorded_networks,
     load_version,
+    ui_base,
 )
 from vehicle_assets.orchestration.resources import (
     MLflowTracking,
@@ -94,6 +96,7 @@ def error_models(context: AssetExecutionContext, mlflow: MLflowTracking, **input
         {
             "errors": MetadataValue.md(markdown_table(summary)),
             "figures": MetadataValue.md("\n\n".join(figures.values())),
+            "mlflow_run": MetadataValue.url(mlflow.run_link(run_id)),
             "mlflow_run_id": run_id,
         }
     )
@@ -126,6 +129,13 @@ def baseline_study_setups(
     return setups
 
 
+def mlflow_artifact_link(mlflow: MLflowTracking, run_id: str, path: str) -> str:
+    """The URL of artifact `path` of run `run_id` on the MLflow UI: what an image in a Markdown
+    artifact needs to show in MLflow's viewer, which drops `data:` URIs and shows a relative
+    link as its text."""
+    return f"{ui_base(mlflow)}/get-artifact?path={quote(path)}&run_uuid={run_id}"
+
+
 def _study_setups(stored: dict) -> dict:
     """The `baseline_study_setups` value as StudySetups, by condition name."""
     from vehicle_assets.uncertainty.studies import StudySetup
@@ -146,6 +156,7 @@ def handling_quality_report(
     ensemble's derivative spread. The value is every Monte Carlo sample (inputs, metrics, levels,
     validity and reason) so the report can be recomputed from it; the Markdown report, its
     figures and its summary are in the metadata, and the same files in MLflow."""
+    from vehicle_assets.uncertainty.report import inline_markdown, write_report
     from vehicle_assets.uncertainty.studies import ensemble_metric_spread
     from vehicle_assets.uncertainty.studies import handling_quality_report as report_of
 
@@ -154,7 +165,7 @@ def handling_quality_report(
     versions = parametric_dynamic_model["champion_versions"]
     ensembles = {o: load_ensemble(o, versions[o], mlflow) for o in ENSEMBLE_OUTPUTS}
     client, run_id = report_run(mlflow, "baseline handling-quality report", "hq_report")
-    summaries, markdown, images, samples = {}, [], [], []
+    summaries, markdown, samples = {}, [], []
     with tempfile.TemporaryDirectory() as folder:
         for name, setup in setups.items():
             target = Path(folder) / name
@@ -177,16 +188,23 @@ def handling_quality_report(
                 .to_dict(),
             }
             summaries[name].pop("files", None)
-            markdown.append(report.markdown)
-            images += [markdown_image(f, f"{name}: {k}") for k, f in report.figures.items()]
+            links = {
+                figure: mlflow_artifact_link(mlflow, run_id, f"hq_report/{name}/{figure}.png")
+                for figure in report.figures
+            }
+            write_report(report, target, figure_links=links)
+            markdown.append(inline_markdown(report, target))
             samples.append(report.samples.assign(condition=name))
         retry_locked(lambda: client.log_artifacts(run_id, folder, "hq_report"))
     retry_locked(lambda: client.set_terminated(run_id, "FINISHED"))
     context.add_output_metadata(
         {
             "report": MetadataValue.md("\n\n".join(markdown)),
-            "figures": MetadataValue.md("\n\n".join(images)),
             "summary": MetadataValue.json(summaries),
+            "mlflow_report": MetadataValue.url(
+                f"{mlflow.run_link(run_id)}/artifacts/hq_report/cruise/report.html"
+            ),
+            "mlflow_run": MetadataValue.url(mlflow.run_link(run_id)),
             "mlflow_run_id": run_id,
         }
     )

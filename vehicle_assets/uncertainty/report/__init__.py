@@ -21,7 +21,9 @@ The parts, each readable and testable alone:
 - ``figures``: the four figures, with the MIL-F-8785C limits of
   ``dynamics.handling_qualities.CRITERIA`` drawn on them (drawn only: the Levels come from
   levels_fn);
-- ``files``: the page, tables, samples and figures written to a folder.
+- ``html``: the page as one self-contained HTML file (figures inline);
+- ``files``: the page, the HTML page, tables, samples and figures written to a folder, and the
+  page with its figures inline for a viewer of Markdown alone.
 """
 
 from vehicle_assets.uncertainty.report.build import probabilistic_hq_report
@@ -32,7 +34,8 @@ from vehicle_assets.uncertainty.report.figures import (
     mode_plane_figure,
     sobol_figure,
 )
-from vehicle_assets.uncertainty.report.files import write_report
+from vehicle_assets.uncertainty.report.files import inline_markdown, write_report
+from vehicle_assets.uncertainty.report.html import render_html
 from vehicle_assets.uncertainty.report.markdown import render_markdown
 from vehicle_assets.uncertainty.report.result import HQReport
 from vehicle_assets.uncertainty.report.tables import (
@@ -44,6 +47,7 @@ from vehicle_assets.uncertainty.report.tables import (
 __all__ = [
     "HQ_METRICS",
     "HQReport",
+    "inline_markdown",
     "level_probability_figure",
     "level_summary",
     "mode_distribution_figure",
@@ -51,6 +55,7 @@ __all__ = [
     "moments_table",
     "probabilistic_hq_report",
     "recompute_level_probabilities",
+    "render_html",
     "render_markdown",
     "sobol_figure",
     "write_report",

@@ -10,6 +10,8 @@ stays light for analytic models.
 
 from __future__ import annotations
 
+import base64
+import io
 import math
 from typing import Any
 
@@ -33,6 +35,22 @@ HQ_METRICS: dict[str, str] = {
 """Axis labels of the mode columns (``dynamics.modes.MODE_COLUMNS`` names) a report may hold."""
 
 LEVEL_COLOURS = {1: "tab:green", 2: "tab:orange", 3: "tab:red"}
+MAX_FIGURE_WIDTH_PX = 860
+"""The widest a figure is saved: it then fits Dagster's metadata dialog and MLflow's viewer."""
+FIGURE_DPI = 110
+
+
+def figure_png(fig, max_width_px: int = MAX_FIGURE_WIDTH_PX, dpi: float = FIGURE_DPI) -> bytes:
+    """The figure as PNG at `dpi`, or less where that keeps it within `max_width_px`."""
+    width_in = float(fig.get_size_inches()[0])
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=min(dpi, max_width_px / width_in))
+    return buffer.getvalue()
+
+
+def png_data_uri(png: bytes) -> str:
+    """A PNG as a `data:` URI, for an image inline in Markdown or HTML."""
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
 
 def category_limits(category: str | None) -> dict[str, dict[int, tuple[float, float]]]:

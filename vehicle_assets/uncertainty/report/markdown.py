@@ -1,8 +1,11 @@
 """The report's Markdown page: method, excluded samples, moments, Level probabilities, Sobol
-indices and the figures (referenced as ``<name>.png`` beside the page)."""
+indices and the figures (referenced as ``<name>.png`` beside the page, or by the links given:
+URLs, or ``data:`` URIs for a page that needs no folder). Numbers print to 4 significant figures
+and a table wider than MAX_TABLE_COLUMNS value columns is split, so the page fits a viewer."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -11,10 +14,30 @@ import pandas as pd
 from vehicle_assets.uncertainty.report.result import HQReport
 from vehicle_assets.uncertainty.report.tables import level_summary
 
+MAX_TABLE_COLUMNS = 6
+"""The most value columns of one table; a wider frame becomes several, each with the index."""
+MAX_REASONS_LISTED = 12
+"""The most distinct reasons for samples without a result that the page lists one by one."""
 
-def markdown_table(frame: pd.DataFrame, digits: int = 4) -> str:
+
+def _number(value: Any, digits: int = 4) -> str:
+    """A number for the page's text: floats to `digits` significant figures."""
+    if isinstance(value, float | np.floating):
+        return f"{value:.{digits}g}"
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{k}: {_number(v, digits)}" for k, v in value.items()) + "}"
+    return str(value)
+
+
+def markdown_table(frame: pd.DataFrame, digits: int = 4, max_columns: int | None = None) -> str:
     """A frame as a Markdown table: its index first, floats to `digits` significant figures,
-    booleans as yes/no and NaN as an empty cell."""
+    booleans as yes/no and NaN as an empty cell. With `max_columns`, a wider frame becomes
+    several tables of at most that many value columns (each with the index)."""
+    if max_columns is not None and len(frame.columns) > max_columns:
+        return "\n\n".join(
+            markdown_table(frame.iloc[:, first : first + max_columns], digits)
+            for first in range(0, len(frame.columns), max_columns)
+        )
 
     def fmt(v: Any) -> str:
         if isinstance(v, (bool, np.bool_)):
@@ -32,8 +55,30 @@ def markdown_table(frame: pd.DataFrame, digits: int = 4) -> str:
     return "\n".join(lines)
 
 
-def render_markdown(report: HQReport, figure_names: list[str] | None = None) -> str:
-    """The report page (figures referenced as ``<name>.png`` beside it)."""
+def _excluded_lines(excluded: Mapping[str, int]) -> list[str]:
+    """The reasons samples gave no metrics, most frequent first, at most MAX_REASONS_LISTED
+    of them (a reason that quotes its sample's numbers is one line per sample) and a line
+    counting the rest."""
+    ranked = sorted(excluded.items(), key=lambda item: (-item[1], item[0]))
+    lines = [f"- {n}: {reason}" for reason, n in ranked[:MAX_REASONS_LISTED]]
+    rest = ranked[MAX_REASONS_LISTED:]
+    if rest:
+        lines.append(
+            f"- {sum(n for _, n in rest)}: {len(rest)} other reasons (each sample's reason is in "
+            "the stored samples)"
+        )
+    return lines
+
+
+def render_markdown(
+    report: HQReport,
+    figure_names: list[str] | None = None,
+    figure_links: Mapping[str, str] | None = None,
+) -> str:
+    """The report page; each figure referenced by ``figure_links[name]`` where given, else as
+    ``<name>.png`` beside the page."""
+    links = dict(figure_links or {})
+    wide = MAX_TABLE_COLUMNS
     r = report.propagation
     c = r.check
     mc = r.monte_carlo
@@ -50,7 +95,7 @@ def render_markdown(report: HQReport, figure_names: list[str] | None = None) -> 
         f"against {mc.n if mc else 0} plain Monte Carlo samples.",
         f"Convergence check: {'passed' if r.converged else 'FAILED'}"
         + ("" if r.converged else f" ({c['reason']})")
-        + f"; criteria {c['criteria']}.",
+        + f"; criteria {_number(c['criteria'])}.",
         "",
     ]
     lines += ["## Samples without a result", ""]
@@ -59,7 +104,7 @@ def render_markdown(report: HQReport, figure_names: list[str] | None = None) -> 
             "These samples gave no metrics and are left out of every estimate (count: reason):"
         )
         lines.append("")
-        lines += [f"- {n}: {reason}" for reason, n in sorted(report.excluded.items())]
+        lines += _excluded_lines(report.excluded)
         c_mc, c_col = c["excluded_monte_carlo"], c["excluded_collocation"]
         lines += [
             "",
@@ -68,7 +113,13 @@ def render_markdown(report: HQReport, figure_names: list[str] | None = None) -> 
         ]
     else:
         lines.append("None: every sample gave finite metrics.")
-    lines += ["", "## Metric moments (PCE vs Monte Carlo)", "", markdown_table(report.moments), ""]
+    lines += [
+        "",
+        "## Metric moments (PCE vs Monte Carlo)",
+        "",
+        markdown_table(report.moments, max_columns=wide),
+        "",
+    ]
     failing = {m: o["reason"] for m, o in c.get("outputs", {}).items() if not o["converged"]}
     if failing:
         lines += [
@@ -89,17 +140,17 @@ def render_markdown(report: HQReport, figure_names: list[str] | None = None) -> 
         "samples that gave metrics, so its probabilities are conditional on a result (trim "
         "found); the Monte Carlo ones leave the excluded samples out, counted above.",
         "",
-        markdown_table(summary),
+        markdown_table(summary, max_columns=wide),
         "",
         "## Sobol indices",
         "",
         "First-order (share of the variance from each input alone):",
         "",
-        markdown_table(report.sobol_first.round(4)),
+        markdown_table(report.sobol_first, 3, max_columns=wide),
         "",
         "Total (including interactions):",
         "",
-        markdown_table(report.sobol_total.round(4)),
+        markdown_table(report.sobol_total, 3, max_columns=wide),
         "",
         "Sum of first-order indices per metric: "
         + ", ".join(
@@ -117,6 +168,6 @@ def render_markdown(report: HQReport, figure_names: list[str] | None = None) -> 
     ]
     if figure_names:
         lines += ["## Figures", ""]
-        lines += [f"![{name}]({name}.png)" for name in figure_names]
+        lines += [f"![{name}]({links.get(name, name + '.png')})" for name in figure_names]
         lines.append("")
     return "\n".join(lines)

@@ -10,8 +10,8 @@ this code), the paper-scale size of that code's store is extrapolated from rows,
 - metric rows per output at paper scale = the smoke rows per search run with the champion's
   curve at its paper length (min(Ne, CURVE_POINTS) points; no row per network any more, so the
   Nh grid, the repeats and the retrains do not enter);
-- bytes per metric row = the metric tables' bytes over their rows, in the largest store given
-  (a paper-scale one, when given: the most rows, the best average);
+- bytes per metric row = the metric tables' bytes over their rows, the largest of the stores
+  given (an upper bound: a small store pays more per row in page overhead);
 - everything else (runs, params, tags, datasets, registry) is taken as the smoke store has it:
   the same outputs and report runs at either scale.
 """
@@ -139,7 +139,8 @@ def main(arguments: list[str]) -> dict:
         stores[label] = measure(Path(path))
     report: dict = {"stores": stores}
     if "after" in stores:
-        reference = max(stores.values(), key=lambda s: s["metric_rows"])
+        measured = [s for s in stores.values() if s["bytes_per_metric_row"]]
+        reference = max(measured, key=lambda s: s["bytes_per_metric_row"])
         points = _champion_curve_points(Path(stores["after"]["path"]))
         report["paper_after_extrapolated"] = extrapolate_paper(stores["after"], reference, points)
     return report

@@ -109,6 +109,7 @@ def test_versions_are_logged_models_with_datasets_and_source(tracking_uri, smoke
     """Each registered version's source is a logged model of its search run, which records
     the training and validation splits as datasets and its source."""
     client = _client(smoke_home)
+    experiment = client.get_experiment_by_name("vehicle_assets")
     commit = subprocess.run(
         ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=False
     )
@@ -119,6 +120,8 @@ def test_versions_are_logged_models_with_datasets_and_source(tracking_uri, smoke
         )
         assert version.source == f"models:/{summary['model_id']}"
         logged = client.get_logged_model(summary["model_id"])
+        assert logged.artifact_location.startswith(experiment.artifact_location)  # not ./mlruns
+        assert str(logged.status) == "READY"
         assert logged.source_run_id == summary["run_id"] == version.run_id
         run = client.get_run(summary["run_id"])
         assert (

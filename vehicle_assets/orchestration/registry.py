@@ -69,6 +69,16 @@ def log_pyfunc_network(
 
     example = input_example[model.input_names].astype("float64")
     signature = infer_signature(example, model.predict(example))
+    client = tracking.client()
+    experiment_id = retry_locked(lambda: client.get_run(run_id)).info.experiment_id
+    logged = retry_locked(  # in the run's experiment, so under its artifact location
+        lambda: client.create_logged_model(
+            experiment_id,
+            name=model.output_name,
+            source_run_id=run_id,
+            tags={"output": model.output_name},
+        )
+    )
     with _fluent_tracking_uri(tracking):
         info = retry_locked(
             lambda: MLflowModel.log(
@@ -76,12 +86,12 @@ def log_pyfunc_network(
                 name=model.output_name,
                 flavor=mlflow.pyfunc,
                 run_id=run_id,
+                model_id=logged.model_id,
                 python_model=str(PYFUNC_MODEL_FILE),
                 artifacts={NETWORK_ARTIFACT: str(model_folder)},
                 signature=signature,
                 input_example=example,
                 pip_requirements=_pip_requirements(),
-                tags={"output": model.output_name},
                 flavor_name="python_model",
             )
         )

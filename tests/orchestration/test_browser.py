@@ -169,7 +169,7 @@ def test_the_mlflow_registry_shows_the_champion_with_its_signature(
     _shot(page, screenshots, "mlflow_registered_version")
 
 
-def test_mlflow_shows_the_reports_figures(page, mlflow_ui, smoke_rebuild, screenshots):
+def test_mlflow_shows_the_reports_figures(page, browser, mlflow_ui, smoke_rebuild, screenshots):
     """report.html (figures inline, in MLflow's HTML viewer) and report.md (in its Markdown
     viewer, figures linked to the run's artifacts): every image loads."""
     run_id = _hq_run_id(smoke_rebuild)
@@ -190,14 +190,18 @@ def test_mlflow_shows_the_reports_figures(page, mlflow_ui, smoke_rebuild, screen
     # report.md names its figures at the MLflow UI's address (`vehicle-assets ui`: port 5000);
     # this server, on a free port, stands in for it
     default = registry.ui_base(MLflowTracking())
-    page.route(
-        re.compile(rf"^{re.escape(default)}/get-artifact"),
-        lambda route: route.continue_(url=route.request.url.replace(default, mlflow_ui, 1)),
-    )
-    page.goto(f"{artifacts}/report.md")
-    page.get_by_text("Probabilistic handling qualities").first.wait_for()
-    widths = _natural_widths(page.locator(f"img[src^='{default}/get-artifact']"))
-    _shot(page, screenshots, "mlflow_report_md")
+    fresh = browser.new_page(viewport={"width": 1400, "height": 1000})  # a fresh page load
+    try:
+        fresh.set_default_timeout(PAGE_TIMEOUT_MS)
+        fresh.route(
+            re.compile(rf"^{re.escape(default)}/get-artifact"),
+            lambda route: route.continue_(url=route.request.url.replace(default, mlflow_ui, 1)),
+        )
+        fresh.goto(f"{artifacts}/report.md")
+        widths = _natural_widths(fresh.locator(f"img[src^='{default}/get-artifact']"))
+        _shot(fresh, screenshots, "mlflow_report_md")
+    finally:
+        fresh.close()
     assert len(widths) == len(figures)
     assert min(widths) > 0, widths
 

@@ -13,6 +13,7 @@ import math
 import tempfile
 import time
 from pathlib import Path
+from urllib.parse import quote
 
 import numpy as np
 import pandas as pd
@@ -32,6 +33,7 @@ from vehicle_assets.orchestration.registry import (
     load_ensemble,
     load_recorded_networks,
     load_version,
+    ui_base,
 )
 from vehicle_assets.orchestration.resources import (
     MLflowTracking,
@@ -100,6 +102,7 @@ def error_models(
         {
             "errors": MetadataValue.md(markdown_table(summary)),
             "figures": MetadataValue.md("\n\n".join(figures.values())),
+            "mlflow_run": MetadataValue.url(mlflow.run_link(run_id)),
             "mlflow_run_id": run_id,
         }
     )
@@ -209,6 +212,13 @@ def baseline_study_setups(
     return setups
 
 
+def mlflow_artifact_link(mlflow: MLflowTracking, run_id: str, path: str) -> str:
+    """The URL of artifact `path` of run `run_id` on the MLflow UI: what an image in a Markdown
+    artifact needs to show in MLflow's viewer, which drops `data:` URIs and shows a relative
+    link as its text."""
+    return f"{ui_base(mlflow)}/get-artifact?path={quote(path)}&run_uuid={run_id}"
+
+
 def _study_setups(stored: dict) -> dict:
     """The `baseline_study_setups` value as StudySetups, by condition name."""
     from vehicle_assets.uncertainty.studies import StudySetup
@@ -230,6 +240,7 @@ def handling_quality_report(
     ensemble's derivative spread. The value is every Monte Carlo sample (inputs, metrics, levels,
     validity and reason) so the report can be recomputed from it; the Markdown report, its
     figures and its summary are in the metadata, and the same files in MLflow."""
+    from vehicle_assets.uncertainty.report import inline_markdown, write_report
     from vehicle_assets.uncertainty.studies import ensemble_metric_spread
     from vehicle_assets.uncertainty.studies import handling_quality_report as report_of
 
@@ -238,7 +249,7 @@ def handling_quality_report(
     versions = parametric_dynamic_model["champion_versions"]
     ensembles = {o: load_ensemble(o, versions[o], mlflow) for o in ENSEMBLE_OUTPUTS}
     client, run_id = report_run(mlflow, "baseline handling-quality report", "hq_report")
-    summaries, markdown, images, samples, before_after = {}, [], [], [], {}
+    summaries, markdown, samples, before_after = {}, [], [], {}
     with tempfile.TemporaryDirectory() as folder:
         for name, setup in setups.items():
             target = Path(folder) / name
@@ -262,15 +273,18 @@ def handling_quality_report(
             }
             summaries[name].pop("files", None)
             before_after[name] = report.level_probabilities_mc_uncalibrated is not None
-            markdown.append(report.markdown)
-            images += [markdown_image(f, f"{name}: {k}") for k, f in report.figures.items()]
+            links = {
+                figure: mlflow_artifact_link(mlflow, run_id, f"hq_report/{name}/{figure}.png")
+                for figure in report.figures
+            }
+            write_report(report, target, figure_links=links)
+            markdown.append(inline_markdown(report, target))
             samples.append(report.samples.assign(condition=name))
         retry_locked(lambda: client.log_artifacts(run_id, folder, "hq_report"))
     retry_locked(lambda: client.set_terminated(run_id, "FINISHED"))
     context.add_output_metadata(
         {
             "report": MetadataValue.md("\n\n".join(markdown)),
-            "figures": MetadataValue.md("\n\n".join(images)),
             "summary": MetadataValue.json(summaries),
             "error_model": MetadataValue.json({n: s["error_model"] for n, s in summaries.items()}),
             "p_level1_before_after": MetadataValue.json(
@@ -286,6 +300,10 @@ def handling_quality_report(
                     if before_after[n]
                 }
             ),
+            "mlflow_report": MetadataValue.url(
+                f"{mlflow.run_link(run_id)}/artifacts/hq_report/cruise/report.html"
+            ),
+            "mlflow_run": MetadataValue.url(mlflow.run_link(run_id)),
             "mlflow_run_id": run_id,
         }
     )

@@ -3,21 +3,31 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
 import subprocess
 import sys
+import time
 from collections.abc import Sequence
 
+from vehicle_assets.orchestration.concurrency import (
+    DASK_SCHEDULER_ENV,
+    EXECUTOR_ENV,
+    EXECUTORS,
+)
 from vehicle_assets.orchestration.home import (
     HOME_ENV,
     mlflow_artifact_dir,
     mlflow_tracking_uri,
     prepare_dagster_home,
+    relocate_state,
     state_home,
 )
 from vehicle_assets.orchestration.scale import PROFILES, SCALE_ENV
 
 JOBS = ("full_rebuild", "retrain_networks", "reports_only")
+STOP_GRACE_S = 5.0
 
 
 def _environment(scale: str) -> dict[str, str]:
@@ -28,45 +38,85 @@ def _environment(scale: str) -> dict[str, str]:
     return env
 
 
-def rebuild(job: str, scale: str) -> int:
-    """Materialise a job's assets (default: everything, at paper scale) on the embedded defaults."""
-    command = [
-        sys.executable,
-        "-m",
-        "dagster",
-        "job",
-        "execute",
-        "-m",
-        "vehicle_assets.definitions",
-        "-j",
-        job,
-    ]
-    print(f"state folder: {state_home()} (scale {scale}, job {job})", flush=True)
-    return subprocess.call(command, env=_environment(scale))
+def rebuild(
+    job: str,
+    scale: str,
+    select: Sequence[str] | None = None,
+    executor: str = "multiprocess",
+    dask_scheduler: str = "",
+) -> int:
+    """Materialise a job's assets (default: everything, at paper scale) on the persistent
+    instance, through the code location, so that the UI lists the run; 0 when it succeeded."""
+    os.environ.update(_environment(scale))
+    os.environ[EXECUTOR_ENV] = executor
+    if dask_scheduler:
+        os.environ[DASK_SCHEDULER_ENV] = dask_scheduler
+    relocate_state()
+    from vehicle_assets.orchestration.jobs import execute_in_code_location
+    from vehicle_assets.orchestration.provenance import run_tags
+
+    print(f"state folder: {state_home()} (scale {scale}, job {job}, {executor})", flush=True)
+    run = execute_in_code_location(job, run_tags(scale), list(select) if select else None)
+    print(f"run {run.run_id}: {run.status.value}", flush=True)
+    return 0 if run.is_success else 1
+
+
+def _stop(processes: Sequence[subprocess.Popen], grace_s: float = STOP_GRACE_S) -> None:
+    """Stop each server's whole process group: SIGTERM, then SIGKILL after `grace_s`
+    (`dagster dev` announces its shutdown and can take a minute to finish it)."""
+    for process in processes:
+        if process.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGTERM)
+    deadline = time.monotonic() + grace_s
+    for process in processes:
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            process.wait(timeout=max(0.0, deadline - time.monotonic()))
+    for process in processes:
+        # the group's other members (webserver, daemon, code server) too
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+
+
+class _StopRequestedError(Exception):
+    """SIGTERM or SIGINT arrived."""
+
+
+def _raise_stopped(signum: int, _frame: object) -> None:
+    raise _StopRequestedError(signal.Signals(signum).name)
 
 
 def ui(scale: str, dagster_port: int, mlflow_port: int) -> int:
-    """Start the Dagster UI and the MLflow UI on 127.0.0.1 until interrupted."""
+    """Start the Dagster UI and the MLflow UI on 127.0.0.1 until either exits or SIGTERM/SIGINT
+    arrives; then stop both, leaving no process behind."""
     env = _environment(scale)
-    mlflow = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "mlflow",
-            "ui",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(mlflow_port),
-            "--backend-store-uri",
-            mlflow_tracking_uri(),
-            "--default-artifact-root",
-            mlflow_artifact_dir().as_uri(),
-        ],
-        env=env,
-    )
-    try:
-        return subprocess.call(
+    relocate_state()
+    mlflow_env = {**env, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}
+    artifacts = mlflow_artifact_dir().as_uri()
+    commands = [
+        (
+            [
+                sys.executable,
+                "-m",
+                "mlflow",
+                "server",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(mlflow_port),
+                "--workers",
+                "1",
+                "--backend-store-uri",
+                mlflow_tracking_uri(),
+                "--default-artifact-root",
+                artifacts,
+                "--artifacts-destination",
+                artifacts,
+            ],
+            mlflow_env,
+        ),
+        (
             [
                 sys.executable,
                 "-m",
@@ -79,10 +129,26 @@ def ui(scale: str, dagster_port: int, mlflow_port: int) -> int:
                 "-m",
                 "vehicle_assets.definitions",
             ],
-            env=env,
-        )
+            env,
+        ),
+    ]
+    previous = {s: signal.signal(s, _raise_stopped) for s in (signal.SIGTERM, signal.SIGINT)}
+    processes: list[subprocess.Popen] = []
+    try:
+        for command, command_env in commands:
+            # each server in its own process group, so that stopping it reaches its children
+            processes.append(subprocess.Popen(command, env=command_env, start_new_session=True))
+        while all(p.poll() is None for p in processes):
+            time.sleep(0.5)
+        return next(p.returncode for p in processes if p.poll() is not None)
+    except _StopRequestedError:
+        return 0
     finally:
-        mlflow.terminate()
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        _stop(processes)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -91,6 +157,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     build = commands.add_parser("rebuild", help="materialise a job's assets")
     build.add_argument("--job", choices=JOBS, default="full_rebuild")
     build.add_argument("--scale", choices=sorted(PROFILES), default="paper")
+    build.add_argument(
+        "--select",
+        nargs="+",
+        metavar="ASSET",
+        help="materialise only these assets of the job (and their checks)",
+    )
+    build.add_argument("--executor", choices=EXECUTORS, default="multiprocess")
+    build.add_argument(
+        "--dask-scheduler",
+        default="",
+        metavar="ADDRESS",
+        help="with --executor dask: a running scheduler (tcp://host:8786); empty: a local cluster",
+    )
     serve = commands.add_parser("ui", help="start the Dagster and MLflow UIs on 127.0.0.1")
     serve.add_argument("--scale", choices=sorted(PROFILES), default="paper")
     serve.add_argument("--dagster-port", type=int, default=3000)
@@ -98,7 +177,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     commands.add_parser("home", help="print where the state lives")
     args = parser.parse_args(argv)
     if args.command == "rebuild":
-        return rebuild(args.job, args.scale)
+        return rebuild(args.job, args.scale, args.select, args.executor, args.dask_scheduler)
     if args.command == "ui":
         return ui(args.scale, args.dagster_port, args.mlflow_port)
     print(

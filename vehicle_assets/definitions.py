@@ -1,8 +1,12 @@
-"""The Dagster Definitions: assets, checks, jobs, schedules, resources and the executor."""
+"""The Dagster Definitions: assets, checks, jobs, schedules, resources and the executor.
+
+The code location's scale profile (`$VEHICLE_ASSETS_SCALE`) is in every asset's code version and
+every job's tags; the executor is `$VEHICLE_ASSETS_EXECUTOR`'s (multiprocess unless `dask`).
+"""
 
 from __future__ import annotations
 
-from dagster import Definitions, load_assets_from_modules, multiprocess_executor
+from dagster import Definitions, load_assets_from_modules
 
 from vehicle_assets.orchestration import checks, jobs
 from vehicle_assets.orchestration.assets import (
@@ -13,16 +17,22 @@ from vehicle_assets.orchestration.assets import (
     reports,
     validation,
 )
-from vehicle_assets.orchestration.concurrency import max_concurrent_steps
+from vehicle_assets.orchestration.concurrency import steps_executor
 from vehicle_assets.orchestration.io_managers import AssetStorage
+from vehicle_assets.orchestration.provenance import with_code_versions
 from vehicle_assets.orchestration.resources import MLflowTracking, ScaleResource
 from vehicle_assets.orchestration.scale import default_profile_name
 
+PROFILE_NAME = default_profile_name()
+
 defs = Definitions(
-    assets=[
-        *load_assets_from_modules([design, disciplines, dynamics, reports, validation]),
-        *metamodels.ALL,
-    ],
+    assets=with_code_versions(
+        [
+            *load_assets_from_modules([design, disciplines, dynamics, reports, validation]),
+            *metamodels.ALL,
+        ],
+        PROFILE_NAME,
+    ),
     asset_checks=[
         *checks.RUN_CHECKS,
         checks.engine_deck_covers_envelope,
@@ -33,8 +43,8 @@ defs = Definitions(
     schedules=jobs.SCHEDULES,
     resources={
         "io_manager": AssetStorage(),
-        "scale": ScaleResource(profile_name=default_profile_name()),
+        "scale": ScaleResource(profile_name=PROFILE_NAME),
         "mlflow": MLflowTracking(),
     },
-    executor=multiprocess_executor.configured({"max_concurrent": max_concurrent_steps()}),
+    executor=steps_executor(),
 )

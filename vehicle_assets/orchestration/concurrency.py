@@ -1,8 +1,23 @@
-"""How many steps run at once, and each step's share of the cores."""
+"""How many steps run at once, each step's share of the cores, and what runs them: the
+multiprocess executor on this machine or a Dask cluster."""
 
 import os
 
+from dagster import (
+    Executor,
+    ExecutorDefinition,
+    Field,
+    InitExecutorContext,
+    StringSource,
+    executor,
+    multiple_process_executor_requirements,
+    multiprocess_executor,
+)
+
 MAX_CONCURRENT_ENV = "VEHICLE_ASSETS_MAX_CONCURRENT"
+EXECUTOR_ENV = "VEHICLE_ASSETS_EXECUTOR"
+DASK_SCHEDULER_ENV = "VEHICLE_ASSETS_DASK_SCHEDULER"
+EXECUTORS = ("multiprocess", "dask")
 
 
 def max_concurrent_steps() -> int:
@@ -21,3 +36,76 @@ def share_cores() -> int:
     threads = max(1, (os.cpu_count() or 1) // max(1, max_concurrent_steps()))
     torch.set_num_threads(threads)
     return threads
+
+
+class DaskSchedulerUnreachableError(ConnectionError):
+    """The Dask executor's `scheduler_address` names a scheduler that does not answer."""
+
+
+def _check_scheduler(address: str, timeout_s: float) -> None:
+    """Connect to the scheduler once, failing within `timeout_s` with the address named."""
+    import dask
+    import distributed
+
+    dask.config.set({"distributed.comm.timeouts.connect": f"{timeout_s}s"})
+    try:
+        with distributed.Client(address, timeout=f"{timeout_s}s"):
+            pass
+    except (OSError, TimeoutError) as error:
+        raise DaskSchedulerUnreachableError(
+            f"dask executor: scheduler_address={address!r} does not answer within {timeout_s:g} s "
+            f"({error}); start the scheduler (`dask scheduler`) and its workers there, or leave "
+            "scheduler_address empty for a local cluster of `local_workers` processes"
+        ) from error
+
+
+@executor(
+    name="dask",
+    config_schema={
+        "scheduler_address": Field(
+            StringSource,
+            default_value=os.environ.get(DASK_SCHEDULER_ENV, ""),
+            description="The Dask scheduler to run the steps on (tcp://host:8786); empty: a "
+            "local cluster of `local_workers` processes started for the run.",
+        ),
+        "local_workers": Field(
+            int,
+            default_value=max_concurrent_steps(),
+            description="Worker processes of the local cluster (one thread each).",
+        ),
+        "connect_timeout_s": Field(
+            float,
+            default_value=10.0,
+            description="How long to wait for the scheduler before the run fails.",
+        ),
+    },
+    requirements=multiple_process_executor_requirements(),
+)
+def dask_steps_executor(init_context: InitExecutorContext) -> Executor:
+    """Every step as a task of a Dask cluster (dagster-dask), one thread per worker.
+
+    The workers import this code location and must see the same `$VEHICLE_ASSETS_HOME` (a shared
+    folder) and MLflow tracking URI as the run.
+    """
+    from dagster_dask.executor import DaskExecutor
+
+    config = init_context.executor_config
+    address = config["scheduler_address"]
+    if address:
+        _check_scheduler(address, config["connect_timeout_s"])
+        return DaskExecutor("existing", {"address": address})
+    workers = config["local_workers"]
+    if workers < 1:
+        raise ValueError(f"dask executor: local_workers={workers} must be at least 1")
+    return DaskExecutor("local", {"n_workers": workers, "processes": True})
+
+
+def steps_executor() -> ExecutorDefinition:
+    """The code location's executor, by `$VEHICLE_ASSETS_EXECUTOR`: `multiprocess` (default: one
+    process per step, `max_concurrent_steps()` at once) or `dask`."""
+    name = os.environ.get(EXECUTOR_ENV, "multiprocess")
+    if name == "multiprocess":
+        return multiprocess_executor.configured({"max_concurrent": max_concurrent_steps()})
+    if name == "dask":
+        return dask_steps_executor
+    raise ValueError(f"{EXECUTOR_ENV}={name!r} is not one of {list(EXECUTORS)}")

@@ -1,13 +1,23 @@
-"""Asset values on disk under `$VEHICLE_ASSETS_HOME/data`: frames as parquet, records as JSON."""
+"""Asset values on disk under `$VEHICLE_ASSETS_HOME/data`: frames as parquet, records as JSON.
+
+Every stored value's materialisation also names the scale profile that made it.
+"""
 
 import json
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
-from dagster import ConfigurableIOManager, InputContext, OutputContext
+from dagster import (
+    ConfigurableIOManager,
+    DagsterInvariantViolationError,
+    InputContext,
+    OutputContext,
+)
 
 from vehicle_assets.orchestration.home import data_dir
+from vehicle_assets.orchestration.provenance import SCALE_METADATA_KEY, SCALE_TAG
+from vehicle_assets.orchestration.scale import default_profile_name
 
 
 def _json_default(value: Any) -> Any:
@@ -16,6 +26,19 @@ def _json_default(value: Any) -> Any:
     if hasattr(value, "tolist"):
         return value.tolist()
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def run_profile_name(context: OutputContext) -> str | None:
+    """The scale profile of the step's run: its `scale` resource where the asset uses one, else
+    the run's scale tag, else the code location's default (None outside a run)."""
+    try:
+        step = context.step_context
+    except DagsterInvariantViolationError:  # an output context built by hand, as in a unit test
+        return None
+    scale = getattr(step.resources, "scale", None)
+    if scale is not None and hasattr(scale, "profile_name"):
+        return scale.profile_name
+    return step.dagster_run.tags.get(SCALE_TAG, default_profile_name())
 
 
 class AssetStorage(ConfigurableIOManager):
@@ -30,6 +53,9 @@ class AssetStorage(ConfigurableIOManager):
         return self._root().joinpath(*context.asset_key.path)
 
     def handle_output(self, context: OutputContext, obj: Any) -> None:
+        profile_name = run_profile_name(context)
+        if profile_name is not None:
+            context.add_output_metadata({SCALE_METADATA_KEY: profile_name})
         stem = self._stem(context)
         stem.parent.mkdir(parents=True, exist_ok=True)
         if isinstance(obj, pd.DataFrame):

@@ -1,24 +1,37 @@
-"""Jobs and schedules: the full rebuild (weekly), retrain networks, reports only (daily)."""
+"""Jobs and schedules: the full rebuild (weekly), retrain networks, reports only (daily), and
+how the CLI runs a job through the code location so that the UI lists its runs."""
 
 from __future__ import annotations
 
-from dagster import AssetSelection, ScheduleDefinition, define_asset_job
+import os
+import sys
+
+from dagster import AssetSelection, DagsterRun, ScheduleDefinition, define_asset_job
+
+from vehicle_assets.orchestration.provenance import run_tags
+from vehicle_assets.orchestration.scale import default_profile_name
+
+# every run of these jobs, from the CLI, the UI or a schedule, names its scale and the code version
+TAGS = run_tags(default_profile_name())
 
 full_rebuild = define_asset_job(
     "full_rebuild",
     selection=AssetSelection.all(),
     description="Every asset: sampling, disciplinary runs, training sets, networks, dynamics, "
     "reports.",
+    tags=TAGS,
 )
 retrain_networks = define_asset_job(
     "retrain_networks",
     selection=AssetSelection.groups("datasets", "metamodels"),
     description="Training sets and networks from the stored disciplinary runs.",
+    tags=TAGS,
 )
 reports_only = define_asset_job(
     "reports_only",
     selection=AssetSelection.groups("dynamics", "reports"),
     description="Dynamics and probabilistic reports from the registered champion networks.",
+    tags=TAGS,
 )
 
 JOBS = [full_rebuild, retrain_networks, reports_only]
@@ -26,3 +39,85 @@ SCHEDULES = [
     ScheduleDefinition(name="weekly_full_rebuild", job=full_rebuild, cron_schedule="0 2 * * 0"),
     ScheduleDefinition(name="daily_reports", job=reports_only, cron_schedule="0 6 * * *"),
 ]
+
+# the code location's name in `workspace.yaml` and under `dagster dev -m vehicle_assets.definitions`
+LOCATION_NAME = "vehicle_assets.definitions"
+
+
+def execute_in_code_location(
+    job_name: str,
+    tags: dict[str, str],
+    asset_keys: list[str] | None = None,
+    run_config: dict | None = None,
+) -> DagsterRun:
+    """Create a run of a job through the code location, with its origin, on the persistent
+    instance (`$DAGSTER_HOME`) and execute it here, as the UI's run worker would: the job's page
+    and the Overview timeline list it. `asset_keys` limits it to those assets (and their checks).
+    Returns the finished run."""
+    from dagster import AssetKey, DagsterInstance
+    from dagster._core.definitions.selector import JobSubsetSelector
+    from dagster._core.execution.api import execute_run
+    from dagster._core.remote_origin import (
+        InProcessCodeLocationOrigin,
+        ManagedGrpcPythonEnvCodeLocationOrigin,
+        RemoteJobOrigin,
+        RemoteRepositoryOrigin,
+    )
+    from dagster._core.types.loadable_target_origin import LoadableTargetOrigin
+    from dagster._utils.hosted_user_process import recon_job_from_origin
+
+    target = LoadableTargetOrigin(
+        executable_path=sys.executable,
+        module_name=LOCATION_NAME,
+        working_directory=os.getcwd(),
+    )
+    selection = frozenset(AssetKey.from_user_string(k) for k in asset_keys) if asset_keys else None
+    config = run_config or {}
+    instance = DagsterInstance.get()
+    origin = InProcessCodeLocationOrigin(loadable_target_origin=target, location_name=LOCATION_NAME)
+    with origin.create_location(instance) as location:
+        (repository,) = location.get_repositories().values()
+        remote_job = location.get_job(
+            JobSubsetSelector(
+                location_name=LOCATION_NAME,
+                repository_name=repository.name,
+                job_name=job_name,
+                op_selection=None,
+                asset_selection=selection,
+            )
+        )
+        plan = location.get_execution_plan(
+            remote_job, config, step_keys_to_execute=None, known_state=None, instance=instance
+        ).execution_plan_snapshot
+        # the origin the UI's workspace has for this location (`dagster dev`, workspace.yaml)
+        remote_origin = RemoteJobOrigin(
+            repository_origin=RemoteRepositoryOrigin(
+                code_location_origin=ManagedGrpcPythonEnvCodeLocationOrigin(
+                    loadable_target_origin=target, location_name=LOCATION_NAME
+                ),
+                repository_name=repository.name,
+            ),
+            job_name=job_name,
+        )
+        run = instance.create_run(
+            job_name=job_name,
+            run_id=None,
+            run_config=config,
+            resolved_op_selection=remote_job.resolved_op_selection,
+            step_keys_to_execute=plan.step_keys_to_execute,
+            op_selection=None,
+            status=None,
+            root_run_id=None,
+            parent_run_id=None,
+            tags={**remote_job.tags, **tags},
+            job_snapshot=remote_job.job_snapshot,
+            execution_plan_snapshot=plan,
+            parent_job_snapshot=remote_job.parent_job_snapshot,
+            remote_job_origin=remote_origin,
+            job_code_origin=remote_job.get_python_origin(),
+            asset_selection=selection,
+            asset_check_selection=None,
+            asset_graph=repository.asset_graph,
+        )
+    execute_run(recon_job_from_origin(run.job_code_origin), run, instance)
+    return instance.get_run_by_id(run.run_id)

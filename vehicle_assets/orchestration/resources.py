@@ -1,16 +1,22 @@
 """The run's resources: MLflow tracking and registry (a small ConfigurableResource over `mlflow`)
 and the scale profile the run uses."""
 
-import fcntl
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+import urllib.error
+import urllib.request
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
 
 from dagster import ConfigurableResource
 
-from vehicle_assets.orchestration.home import mlflow_artifact_dir, mlflow_tracking_uri
+from vehicle_assets.orchestration.home import (
+    exclusive,
+    mlflow_artifact_dir,
+    mlflow_tracking_uri,
+    relocate_state,
+    state_home,
+)
 from vehicle_assets.orchestration.scale import ScaleProfile, profile
 
 if TYPE_CHECKING:
@@ -43,16 +49,28 @@ def report_run(mlflow: "MLflowTracking", name: str, kind: str) -> tuple["MlflowC
     return client, run.info.run_id
 
 
-@contextmanager
-def _exclusive(lock_path: Path) -> Iterator[None]:
-    """Hold an exclusive file lock: the first connection to a new SQLite store migrates it, and
-    parallel steps migrating at once collide ('table ... already exists')."""
-    with open(lock_path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
+class TrackingServerUnreachableError(ConnectionError):
+    """The `mlflow` resource's `tracking_uri` names a server that does not answer."""
+
+
+_ANSWERED: set[str] = set()
+
+
+def check_tracking_server(uri: str, timeout_s: float = 10.0) -> None:
+    """Fail fast, naming the URI, when an HTTP tracking server does not answer its health check
+    (the MLflow client itself retries for minutes before it gives up)."""
+    if uri in _ANSWERED:
+        return
+    try:
+        with urllib.request.urlopen(f"{uri.rstrip('/')}/health", timeout=timeout_s) as response:
+            response.read()
+    except (urllib.error.URLError, OSError) as error:
+        raise TrackingServerUnreachableError(
+            f"mlflow resource: tracking_uri={uri!r} does not answer its health check within "
+            f"{timeout_s:g} s ({error}); start the MLflow server there or set tracking_uri to an "
+            "answering server (empty: the embedded SQLite store under $VEHICLE_ASSETS_HOME)"
+        ) from error
+    _ANSWERED.add(uri)
 
 
 class MLflowTracking(ConfigurableResource):
@@ -73,11 +91,17 @@ class MLflowTracking(ConfigurableResource):
         from mlflow import MlflowClient
 
         uri = self.resolved_tracking_uri()
+        if uri.startswith(("http://", "https://")):
+            check_tracking_server(uri)
         if not uri.startswith("sqlite:///"):
             return MlflowClient(tracking_uri=uri, registry_uri=uri)
         database = Path(uri.removeprefix("sqlite:///"))
         database.parent.mkdir(parents=True, exist_ok=True)
-        with _exclusive(database.with_name(database.name + ".lock")):
+        if database.parent == state_home():
+            relocate_state(database.parent)
+        # the first connection to a new SQLite store migrates it, and parallel steps migrating
+        # at once collide ('table ... already exists')
+        with exclusive(database.with_name(database.name + ".lock")):
             client = MlflowClient(tracking_uri=uri, registry_uri=uri)
             client.search_experiments(max_results=1)
             client.search_registered_models(max_results=1)
@@ -89,7 +113,9 @@ class MLflowTracking(ConfigurableResource):
         found = retry_locked(lambda: client.get_experiment_by_name(self.experiment_name))
         if found is not None:
             return found.experiment_id
-        location = self.artifact_location or mlflow_artifact_dir().as_uri()
+        # an MLflow server keeps (or proxies) its own artifact store: leave the location to it
+        embedded = self.resolved_tracking_uri().startswith("sqlite:///")
+        location = self.artifact_location or (mlflow_artifact_dir().as_uri() if embedded else None)
         try:
             return retry_locked(
                 lambda: client.create_experiment(self.experiment_name, artifact_location=location)

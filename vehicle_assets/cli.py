@@ -11,11 +11,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from vehicle_assets.orchestration.concurrency import (
-    DASK_SCHEDULER_ENV,
-    EXECUTOR_ENV,
-    EXECUTORS,
-)
+from vehicle_assets.orchestration.concurrency import EXECUTOR_ENV, EXECUTORS
 from vehicle_assets.orchestration.home import (
     HOME_ENV,
     mlflow_artifact_dir,
@@ -49,14 +45,16 @@ def rebuild(
     instance, through the code location, so that the UI lists the run; 0 when it succeeded."""
     os.environ.update(_environment(scale))
     os.environ[EXECUTOR_ENV] = executor
-    if dask_scheduler:
-        os.environ[DASK_SCHEDULER_ENV] = dask_scheduler
+    run_config = {}
+    if executor == "dask" and dask_scheduler:
+        run_config = {"execution": {"config": {"scheduler_address": dask_scheduler}}}
     relocate_state()
     from vehicle_assets.orchestration.jobs import execute_in_code_location
     from vehicle_assets.orchestration.provenance import run_tags
 
     print(f"state folder: {state_home()} (scale {scale}, job {job}, {executor})", flush=True)
-    run = execute_in_code_location(job, run_tags(scale), list(select) if select else None)
+    selection = list(select) if select else None
+    run = execute_in_code_location(job, run_tags(scale), selection, run_config)
     print(f"run {run.run_id}: {run.status.value}", flush=True)
     return 0 if run.is_success else 1
 

@@ -23,7 +23,7 @@ from vehicle_assets.orchestration.home import (
 from vehicle_assets.orchestration.scale import PROFILES, SCALE_ENV
 
 JOBS = ("full_rebuild", "retrain_networks", "reports_only")
-STOP_GRACE_S = 5.0
+STOP_GRACE_S = 3.0
 
 
 def _environment(scale: str) -> dict[str, str]:

@@ -89,6 +89,19 @@ def tree_rss_bytes(processes: list[psutil.Process]) -> int:
     return total
 
 
+def tree_cpu_s(processes: list[psutil.Process]) -> float:
+    """CPU seconds (user + system) the processes have used: a start-up cost that does not
+    depend on what else the machine is running, unlike wall time."""
+    total = 0.0
+    for process in processes:
+        try:
+            times = process.cpu_times()
+            total += times.user + times.system
+        except psutil.NoSuchProcess:
+            pass
+    return total
+
+
 def start_ui(home: Path, dagster_port: int, mlflow_port: int, scale: str = "smoke"):
     """`vehicle-assets ui` on a state folder, as the leader of its own process group."""
     env = {**os.environ, "VEHICLE_ASSETS_HOME": str(home), "PYTHONPATH": str(ROOT)}

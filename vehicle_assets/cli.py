@@ -49,12 +49,16 @@ def rebuild(
     if executor == "dask" and dask_scheduler:
         run_config = {"execution": {"config": {"scheduler_address": dask_scheduler}}}
     relocate_state()
-    from vehicle_assets.orchestration.jobs import execute_in_code_location
+    from vehicle_assets.orchestration.jobs import RunStartError, execute_in_code_location
     from vehicle_assets.orchestration.provenance import run_tags
 
     print(f"state folder: {state_home()} (scale {scale}, job {job}, {executor})", flush=True)
     selection = list(select) if select else None
-    run = execute_in_code_location(job, run_tags(scale), selection, run_config)
+    try:
+        run = execute_in_code_location(job, run_tags(scale), selection, run_config)
+    except RunStartError as error:
+        print(f"error: {error}", file=sys.stderr, flush=True)
+        return 1
     print(f"run {run.run_id}: {run.status.value}", flush=True)
     return 0 if run.is_success else 1
 

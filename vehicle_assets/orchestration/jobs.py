@@ -40,6 +40,11 @@ SCHEDULES = [
     ScheduleDefinition(name="daily_reports", job=reports_only, cron_schedule="0 6 * * *"),
 ]
 
+
+class RunStartError(RuntimeError):
+    """A run was created but could not start (its executor failed); it is marked failed."""
+
+
 # the code location's name in `workspace.yaml` and under `dagster dev -m vehicle_assets.definitions`
 LOCATION_NAME = "vehicle_assets.definitions"
 
@@ -119,5 +124,10 @@ def execute_in_code_location(
             asset_check_selection=None,
             asset_graph=repository.asset_graph,
         )
-    execute_run(recon_job_from_origin(run.job_code_origin), run, instance)
+    try:
+        execute_run(recon_job_from_origin(run.job_code_origin), run, instance)
+    except Exception as error:  # the executor could not start: no step ran
+        if not instance.get_run_by_id(run.run_id).is_finished:
+            instance.report_run_failed(run, f"the run could not start: {error}")
+        raise RunStartError(f"run {run.run_id} of {job_name} could not start: {error}") from error
     return instance.get_run_by_id(run.run_id)

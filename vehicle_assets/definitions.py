@@ -24,6 +24,7 @@ from vehicle_assets.orchestration.resources import MLflowTracking, ScaleResource
 from vehicle_assets.orchestration.scale import default_profile_name
 
 PROFILE_NAME = default_profile_name()
+JOBS, SCHEDULES = jobs.build_jobs(PROFILE_NAME)
 
 defs = Definitions(
     assets=with_code_versions(
@@ -39,8 +40,8 @@ defs = Definitions(
         *checks.network_checks(),
         *checks.VALIDATION_CHECKS,
     ],
-    jobs=jobs.JOBS,
-    schedules=jobs.SCHEDULES,
+    jobs=JOBS,
+    schedules=SCHEDULES,
     resources={
         "io_manager": AssetStorage(),
         "scale": ScaleResource(profile_name=PROFILE_NAME),

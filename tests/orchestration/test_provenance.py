@@ -56,6 +56,33 @@ def test_the_project_version_is_the_checkouts_commit():
 def test_every_job_is_tagged_with_the_scale_and_the_version():
     from vehicle_assets.orchestration import jobs
 
-    for job in jobs.JOBS:
-        assert set(job.tags) >= {provenance.SCALE_TAG, provenance.VERSION_TAG}
-        assert job.tags[provenance.VERSION_TAG] == provenance.project_version()
+    for profile_name in ("smoke", "paper"):
+        built, schedules = jobs.build_jobs(profile_name)
+        assert [j.name for j in built] == ["full_rebuild", "retrain_networks", "reports_only"]
+        assert len(schedules) == 2
+        for job in built:
+            assert job.tags[provenance.SCALE_TAG] == profile_name
+            assert job.tags[provenance.VERSION_TAG] == provenance.project_version()
+
+
+def test_every_materialisation_of_the_smoke_rebuild_names_its_scale_and_code_version(
+    smoke_rebuild,
+):
+    import inspect
+
+    from vehicle_assets.definitions import defs
+
+    graph = defs.resolve_asset_graph()
+    materialisations = [
+        e.event_specific_data.materialization
+        for e in smoke_rebuild.all_events
+        if e.event_type_value == "ASSET_MATERIALIZATION"
+    ]
+    assert {m.asset_key for m in materialisations} == set(graph.materializable_asset_keys)
+    for materialisation in materialisations:
+        assert materialisation.metadata[provenance.SCALE_METADATA_KEY].value == "smoke"
+        recorded = materialisation.tags["dagster/code_version"]
+        assert recorded == graph.get(materialisation.asset_key).code_version
+    (design_cases,) = [m for m in materialisations if m.asset_key.path == ["sizing_cases"]]
+    expected = code_version(inspect.getsource(design), "smoke")
+    assert design_cases.tags["dagster/code_version"] == expected

@@ -5,40 +5,48 @@ from __future__ import annotations
 
 import os
 import sys
+from typing import TYPE_CHECKING
 
 from dagster import AssetSelection, DagsterRun, ScheduleDefinition, define_asset_job
 
 from vehicle_assets.orchestration.provenance import run_tags
-from vehicle_assets.orchestration.scale import default_profile_name
 
-# every run of these jobs, from the CLI, the UI or a schedule, names its scale and the code version
-TAGS = run_tags(default_profile_name())
+if TYPE_CHECKING:
+    from dagster._core.definitions.unresolved_asset_job_definition import (
+        UnresolvedAssetJobDefinition,
+    )
 
-full_rebuild = define_asset_job(
-    "full_rebuild",
-    selection=AssetSelection.all(),
-    description="Every asset: sampling, disciplinary runs, training sets, networks, dynamics, "
-    "reports.",
-    tags=TAGS,
-)
-retrain_networks = define_asset_job(
-    "retrain_networks",
-    selection=AssetSelection.groups("datasets", "metamodels"),
-    description="Training sets and networks from the stored disciplinary runs.",
-    tags=TAGS,
-)
-reports_only = define_asset_job(
-    "reports_only",
-    selection=AssetSelection.groups("dynamics", "reports"),
-    description="Dynamics and probabilistic reports from the registered champion networks.",
-    tags=TAGS,
-)
 
-JOBS = [full_rebuild, retrain_networks, reports_only]
-SCHEDULES = [
-    ScheduleDefinition(name="weekly_full_rebuild", job=full_rebuild, cron_schedule="0 2 * * 0"),
-    ScheduleDefinition(name="daily_reports", job=reports_only, cron_schedule="0 6 * * *"),
-]
+def build_jobs(
+    profile_name: str,
+) -> tuple[list[UnresolvedAssetJobDefinition], list[ScheduleDefinition]]:
+    """The three jobs and their schedules, every run of them (from the CLI, the UI or a
+    schedule) tagged with the code location's scale profile and the project's version."""
+    tags = run_tags(profile_name)
+    full_rebuild = define_asset_job(
+        "full_rebuild",
+        selection=AssetSelection.all(),
+        description="Every asset: sampling, disciplinary runs, training sets, networks, "
+        "dynamics, reports.",
+        tags=tags,
+    )
+    retrain_networks = define_asset_job(
+        "retrain_networks",
+        selection=AssetSelection.groups("datasets", "metamodels"),
+        description="Training sets and networks from the stored disciplinary runs.",
+        tags=tags,
+    )
+    reports_only = define_asset_job(
+        "reports_only",
+        selection=AssetSelection.groups("dynamics", "reports"),
+        description="Dynamics and probabilistic reports from the registered champion networks.",
+        tags=tags,
+    )
+    schedules = [
+        ScheduleDefinition(name="weekly_full_rebuild", job=full_rebuild, cron_schedule="0 2 * * 0"),
+        ScheduleDefinition(name="daily_reports", job=reports_only, cron_schedule="0 6 * * *"),
+    ]
+    return [full_rebuild, retrain_networks, reports_only], schedules
 
 
 class RunStartError(RuntimeError):

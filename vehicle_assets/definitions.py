@@ -1,8 +1,12 @@
-"""The Dagster Definitions: assets, checks, jobs, schedules, resources and the executor."""
+"""The Dagster Definitions: assets, checks, jobs, schedules, resources and the executor.
+
+The code location's scale profile (`$VEHICLE_ASSETS_SCALE`) is in every asset's code version and
+every job's tags; the executor is `$VEHICLE_ASSETS_EXECUTOR`'s (multiprocess unless `dask`).
+"""
 
 from __future__ import annotations
 
-from dagster import Definitions, load_assets_from_modules, multiprocess_executor
+from dagster import Definitions, load_assets_from_modules
 
 from vehicle_assets.orchestration import checks, jobs
 from vehicle_assets.orchestration.aircraft import (
@@ -18,8 +22,9 @@ from vehicle_assets.orchestration.assets import (
     reports,
     validation,
 )
-from vehicle_assets.orchestration.concurrency import max_concurrent_steps
+from vehicle_assets.orchestration.concurrency import steps_executor
 from vehicle_assets.orchestration.io_managers import AssetStorage
+from vehicle_assets.orchestration.provenance import with_code_versions
 from vehicle_assets.orchestration.resources import (
     MLflowTracking,
     ScaleResource,
@@ -28,12 +33,20 @@ from vehicle_assets.orchestration.resources import (
 )
 from vehicle_assets.orchestration.scale import default_profile_name
 
+PROFILE_NAME = default_profile_name()
+TRAINING_PROFILE_NAME = default_training_profile_name()
+JOBS, SCHEDULES = jobs.build_jobs(PROFILE_NAME)
+
 defs = Definitions(
     assets=with_config_version(
-        [
-            *load_assets_from_modules([design, disciplines, dynamics, reports, validation]),
-            *metamodels.ALL,
-        ],
+        with_code_versions(
+            [
+                *load_assets_from_modules([design, disciplines, dynamics, reports, validation]),
+                *metamodels.ALL,
+            ],
+            PROFILE_NAME,
+            TRAINING_PROFILE_NAME,
+        ),
         config_from(),
     ),
     asset_checks=[
@@ -43,14 +56,14 @@ defs = Definitions(
         *checks.VALIDATION_CHECKS,
         *checks.CALIBRATION_CHECKS,
     ],
-    jobs=jobs.JOBS,
-    schedules=jobs.SCHEDULES,
+    jobs=JOBS,
+    schedules=SCHEDULES,
     resources={
         "io_manager": AssetStorage(),
-        "scale": ScaleResource(profile_name=default_profile_name()),
-        "training": TrainingResource(profile_name=default_training_profile_name()),
+        "scale": ScaleResource(profile_name=PROFILE_NAME),
+        "training": TrainingResource(profile_name=TRAINING_PROFILE_NAME),
         "mlflow": MLflowTracking(),
         "aircraft": AircraftResource(),
     },
-    executor=multiprocess_executor.configured({"max_concurrent": max_concurrent_steps()}),
+    executor=steps_executor(),
 )

@@ -206,15 +206,12 @@ def test_mlflow_shows_the_reports_figures(page, browser, mlflow_ui, smoke_rebuil
     assert min(widths) > 0, widths
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="needs `vehicle-assets rebuild` to run through the code location on the persistent "
-    "instance (issue 12 item 1, another branch): the session's rebuild is in process on an "
-    "ephemeral instance, so the webserver has no run to list. Remove this mark on merge.",
-)
 def test_dagster_lists_the_cli_run_and_shows_the_reports_figures(
     page, smoke_rebuild, smoke_home, screenshots, tmp_path
 ):
+    """The README's command (`vehicle-assets rebuild`, here re-making the report on the session
+    smoke state) creates its run through the code location on the persistent instance: the job
+    page lists it, and the report's figures load in its metadata."""
     from dagster import DagsterInstance, RunsFilter
 
     from vehicle_assets.orchestration.home import dagster_home
@@ -222,6 +219,10 @@ def test_dagster_lists_the_cli_run_and_shows_the_reports_figures(
     home = dagster_home()
     port = _free_port()
     env = {**os.environ, "DAGSTER_HOME": str(home), "VEHICLE_ASSETS_HOME": str(smoke_home)}
+    cli = [sys.executable, "-m", "vehicle_assets.cli", "rebuild", "--scale", "smoke"]
+    cli += ["--select", "handling_quality_report"]
+    done = subprocess.run(cli, env=env, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     command = [sys.executable, "-m", "dagster_webserver", "-w", "workspace.yaml"]
     command += ["-h", "127.0.0.1", "-p", str(port)]
     base = f"http://127.0.0.1:{port}"

@@ -7,6 +7,7 @@ from typing import Any
 import pandas as pd
 from dagster import ConfigurableIOManager, InputContext, OutputContext
 
+from vehicle_assets.orchestration.concurrency import release_record_lock
 from vehicle_assets.orchestration.home import data_dir
 
 
@@ -30,6 +31,12 @@ class AssetStorage(ConfigurableIOManager):
         return self._root().joinpath(*context.asset_key.path)
 
     def handle_output(self, context: OutputContext, obj: Any) -> None:
+        try:
+            self._write(context, obj)
+        finally:  # a value recorded (or not): the asset's record lock, if its step took one, goes
+            release_record_lock(context.asset_key.to_user_string())
+
+    def _write(self, context: OutputContext, obj: Any) -> None:
         stem = self._stem(context)
         stem.parent.mkdir(parents=True, exist_ok=True)
         if isinstance(obj, pd.DataFrame):

@@ -39,7 +39,8 @@ def register_champion(tracking: MLflowTracking, output: str, run_id: str) -> str
         except Exception as error:
             if "already exists" not in str(error).lower():
                 raise
-    source = f"{client.get_run(run_id).info.artifact_uri}/{MODEL_ARTIFACT_PATH}"
+    artifact_uri = retry_locked(lambda: client.get_run(run_id)).info.artifact_uri
+    source = f"{artifact_uri}/{MODEL_ARTIFACT_PATH}"
     version = retry_locked(
         lambda: client.create_model_version(
             name, source=source, run_id=run_id, tags={"output": output}

@@ -79,8 +79,8 @@ class MLflowTracking(ConfigurableResource):
         database.parent.mkdir(parents=True, exist_ok=True)
         with _exclusive(database.with_name(database.name + ".lock")):
             client = MlflowClient(tracking_uri=uri, registry_uri=uri)
-            client.search_experiments(max_results=1)
-            client.search_registered_models(max_results=1)
+            retry_locked(lambda: client.search_experiments(max_results=1))
+            retry_locked(lambda: client.search_registered_models(max_results=1))
         return client
 
     def experiment_id(self) -> str:
@@ -97,7 +97,9 @@ class MLflowTracking(ConfigurableResource):
         except Exception as error:
             if "already exists" not in str(error).lower():
                 raise
-            return client.get_experiment_by_name(self.experiment_name).experiment_id
+            return retry_locked(
+                lambda: client.get_experiment_by_name(self.experiment_name)
+            ).experiment_id
 
     def run_link(self, run_id: str) -> str:
         """A link to the run in the MLflow UI (for a local store: the `mlflow ui` default port)."""

@@ -24,6 +24,7 @@ from vehicle_assets.metamodels.error_model import error_figure
 from vehicle_assets.metamodels.model import Model
 from vehicle_assets.metamodels.nh_search import NhSearchResult, nh_search
 from vehicle_assets.metamodels.training_policy import PAPER_TRAINING_POLICY, TrainingPolicy
+from vehicle_assets.orchestration.concurrency import acquire_record_lock, release_record_lock
 from vehicle_assets.orchestration.plots import markdown_image, new_figure, png_bytes
 from vehicle_assets.orchestration.registry import MODEL_ARTIFACT_PATH, register_champion
 from vehicle_assets.orchestration.resources import MLflowTracking, retry_locked
@@ -216,11 +217,13 @@ def train_and_track(
             result.records.to_csv(root / "trained_networks.csv", index=False)
             retry_locked(lambda: client.log_artifacts(parent_id, str(root)))
         summary["run_id"] = parent_id
+        acquire_record_lock(f"network_{output}")  # released once the value is recorded
         summary["model_version"] = register_champion(tracking, output, parent_id)
         summary["run_link"] = tracking.run_link(parent_id)
         retry_locked(lambda: client.set_terminated(parent_id, "FINISHED"))
         return summary
     except BaseException:
+        release_record_lock(f"network_{output}")
         retry_locked(lambda: client.set_terminated(parent_id, "FAILED"))
         raise
 

@@ -126,6 +126,17 @@ def ui(scale: str, dagster_port: int, mlflow_port: int) -> int:
         mlflow.terminate()
 
 
+def _port(text: str) -> int:
+    """A TCP port argument: an integer in 1..65535."""
+    try:
+        port = int(text)
+    except ValueError:
+        port = 0
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a TCP port (an integer in 1..65535)")
+    return port
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="vehicle-assets", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -142,8 +153,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     serve = commands.add_parser("ui", help="start the Dagster and MLflow UIs on 127.0.0.1")
     serve.add_argument("--scale", choices=sorted(PROFILES), default="paper")
-    serve.add_argument("--dagster-port", type=int, default=3000)
-    serve.add_argument("--mlflow-port", type=int, default=5000)
+    serve.add_argument("--dagster-port", type=_port, default=3000)
+    serve.add_argument("--mlflow-port", type=_port, default=5000)
     commands.add_parser("home", help="print where the state lives")
     args = parser.parse_args(argv)
     if args.command == "rebuild":

@@ -326,6 +326,14 @@ def check_columns(frame: object, role: str = "frame", allowed: Sequence[str] | N
         check_names(frame.columns, allowed, "column", role)
 
 
+def _missing(value: object) -> bool:
+    """Whether a frame cell shows a missing value (None, NaN, pd.NA, NaT); a list, tuple,
+    mapping or array in a cell is present (and not a number)."""
+    if isinstance(value, list | tuple | dict | set | np.ndarray | pd.Series):
+        return False
+    return bool(pd.isna(value))
+
+
 def non_numeric_rows(column: pd.Series) -> np.ndarray:
     """True where a column holds a present value that `validate` would call not a number: a
     boolean, a string or any other non-real object (missing values, None and NaN, are not)."""
@@ -336,7 +344,7 @@ def non_numeric_rows(column: pd.Series) -> np.ndarray:
     raw = column.to_numpy(dtype=object)
     return np.array(
         [
-            not pd.isna(value)
+            not _missing(value)
             and (isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real))
             if not isinstance(value, np.number)
             else False
@@ -384,6 +392,30 @@ def check_frame(frame: pd.DataFrame, required: Sequence[str]) -> pd.Series:
     return reasons
 
 
+def _checked_bounds(
+    bounds: Mapping[str, tuple[float, float]] | None, names: Sequence[str]
+) -> dict[str, tuple[float, float]]:
+    """Sampling bounds as {name: (low, high)} floats: a mapping of sampled names to pairs of
+    real numbers; raises DesignSpaceError naming the variable and the rule otherwise."""
+    if bounds is None:
+        return {}
+    if not isinstance(bounds, Mapping):
+        raise DesignSpaceError(f"bounds = {bounds!r} must map sampled names to (low, high)")
+    check_names(bounds, list(names), "variable (not sampled)", "bounds")
+    checked = {}
+    for name, pair in bounds.items():
+        values = tuple(pair) if isinstance(pair, Sequence) and not isinstance(pair, str) else ()
+        if len(values) != 2 or not all(
+            isinstance(v, numbers.Real | np.number) and not isinstance(v, bool | np.bool_)
+            for v in values
+        ):
+            raise DesignSpaceError(
+                f"sampling bounds of {name} = {pair!r} must be a (low, high) pair of numbers"
+            )
+        checked[name] = (float(values[0]), float(values[1]))
+    return checked
+
+
 def sample(
     n: int,
     names: Sequence[str] | None = None,
@@ -397,13 +429,19 @@ def sample(
     (scrambled Sobol); the same seed gives the same frame. `bounds` narrows a variable's sampling
     range inside its allowed range (friction drag samples Mach from 0.1).
     """
-    if not isinstance(n, numbers.Integral) or n < 1:
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
         raise DesignSpaceError(f"n = {n!r} must be a positive integer")
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise DesignSpaceError(f"seed = {seed!r} must be a non-negative integer")
     names = list(DESIGN_VARIABLES) if names is None else list(names)
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise DesignSpaceError(f"names lists {repeated[0]!r} more than once; each must be unique")
+    bounds = _checked_bounds(bounds, names)
     lows, highs = [], []
     for name in names:
         var = variable(name)
-        low, high = (bounds or {}).get(name, (var.low, var.high))
+        low, high = bounds.get(name, (var.low, var.high))
         if not (var.low <= low <= high <= var.high):
             raise DesignSpaceError(
                 f"sampling bounds of {name} ({low:g}, {high:g}) must lie inside the allowed range "

@@ -12,8 +12,18 @@ MAX_CONCURRENT_ENV = "VEHICLE_ASSETS_MAX_CONCURRENT"
 
 
 def max_concurrent_steps() -> int:
-    """The multiprocess executor's parallelism: `$VEHICLE_ASSETS_MAX_CONCURRENT`, else 2."""
-    return int(os.environ.get(MAX_CONCURRENT_ENV, "2"))
+    """The multiprocess executor's parallelism: `$VEHICLE_ASSETS_MAX_CONCURRENT`, else 2; a value
+    that is not a positive integer is a ValueError naming the variable."""
+    raw = os.environ.get(MAX_CONCURRENT_ENV, "2")
+    try:
+        steps = int(raw)
+    except ValueError:
+        steps = 0
+    if steps < 1:
+        raise ValueError(
+            f"{MAX_CONCURRENT_ENV} = {raw!r} must be a positive integer (steps at once)"
+        )
+    return steps
 
 
 def share_cores() -> int:

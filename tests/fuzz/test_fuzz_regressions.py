@@ -10,7 +10,7 @@ import pytest
 
 from vehicle_assets import cli, design_space
 from vehicle_assets.orchestration import concurrency
-from vehicle_assets.physics import friction
+from vehicle_assets.physics import aero, friction
 
 
 def test_sample_names_bounds_that_are_not_numbers():  # was TypeError: '<=' float and dict
@@ -58,3 +58,21 @@ def test_a_ui_port_outside_1_to_65535_is_refused(port):  # was accepted as any i
     with contextlib.redirect_stderr(stderr), pytest.raises(SystemExit) as exit_:
         cli.main(["ui", "--dagster-port", port])
     assert exit_.value.code == 2 and "is not a TCP port" in stderr.getvalue()
+
+
+def test_a_mesh_with_fewer_spanwise_panels_than_control_intervals_is_refused_by_surface():
+    """Was a bare ValueError from the lattice ("n_span = 1 is below the 5 control intervals")
+    naming neither the surface nor the mesh."""
+    assert [aero.min_spanwise_panels(s) for s in ("wing", "htail", "vtail")] == [5, 3, 3]
+    mesh = {"wing": (5, 1), "htail": (1, 1), "vtail": (3, 1)}
+    with pytest.raises(design_space.DesignSpaceError, match=r"mesh\['htail'\] = \(1, 1\) has 1"):
+        aero.evaluate(design_space.baseline(), {"mach": 0.5}, mesh=mesh)
+    fewest = {s: (aero.min_spanwise_panels(s), 1) for s in ("wing", "htail", "vtail")}
+    assert (
+        abs(
+            aero.evaluate(design_space.baseline(), {"mach": 0.5, "alpha_deg": 2.0}, mesh=fewest)[
+                "CL"
+            ]
+        )
+        > 0.05
+    )

@@ -656,8 +656,29 @@ def _checked_mesh(mesh: Mapping[str, tuple[int, int]] | None) -> dict[str, tuple
                 f"mesh[{name!r}] = {value!r} must be (spanwise, chordwise) panel counts, "
                 "integers of at least 1 each"
             )
+        fewest = min_spanwise_panels(name)
+        if pair[0] < fewest:
+            raise design_space.DesignSpaceError(
+                f"mesh[{name!r}] = {value!r} has {pair[0]} spanwise panels; the {name}'s "
+                f"control-surface edges split its span into {fewest} intervals, each needing "
+                f"a panel (at least {fewest})"
+            )
         checked[name] = value
     return checked
+
+
+SURFACE_CONTROLS = {"wing": ("flap", "aileron"), "htail": ("elevator",), "vtail": ("rudder",)}
+"""The control surfaces of each lifting surface of the lattice (their span edges split it)."""
+
+
+def min_spanwise_panels(surface: str) -> int:
+    """The fewest spanwise panels `surface` takes: one per interval between its control-surface
+    edges (the fixed parameters' span fractions) and its root and tip."""
+    edges = {0.0, 1.0}
+    for control in SURFACE_CONTROLS[surface]:
+        for side in ("inner", "outer"):
+            edges.add(min(1.0, max(0.0, design_space.fixed(f"{control}_eta_{side}"))))
+    return len(edges) - 1
 
 
 def _evaluate_frame(

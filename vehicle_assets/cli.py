@@ -61,6 +61,7 @@ def resume(job: str, scale: str, run_id: str) -> int:
             f"resuming run {run.run_id} of {run.job_name} from failure (scale {scale})", flush=True
         )
         result = recovery.resume(instance, run, tags={"vehicle_assets/scale": scale})
+        print(recovery.resume_summary(instance, run.run_id, result.run_id), flush=True)
         print(f"run {result.run_id}: {'succeeded' if result.success else 'failed'}", flush=True)
         return 0 if result.success else 1
 

@@ -125,6 +125,12 @@ def test_the_resumed_run_executes_only_what_had_not_finished(killed_and_resumed)
     assert not list((home / "data" / "_checkpoints").rglob("*.parquet"))
 
 
+def test_the_cli_says_what_the_resume_redid_and_reused(killed_and_resumed):
+    _, killed_id, output = killed_and_resumed
+    assert f"steps finished in run {killed_id} were not executed again (0 redone)" in output
+    assert f"finished chunks reused: sizing_runs {SIZING_CHUNKS - 1}" in output
+
+
 def test_the_resumed_value_is_the_uninterrupted_one(killed_and_resumed, smoke_rebuild, smoke_home):
     """The resumed sizing runs equal the session's uninterrupted smoke rebuild's, case by case
     (same seeds), to the last bit: the checkpointed chunk is the chunk."""

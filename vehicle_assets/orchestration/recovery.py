@@ -145,13 +145,17 @@ class Recovered:
 
 
 def recover(instance: DagsterInstance, tracking: MLflowTracking | None = None) -> Recovered:
-    """The start-up clean-up: dead Dagster runs marked failed, orphaned MLflow runs ended (an
-    embedded store that does not exist yet has none, and is not created here)."""
+    """The start-up clean-up: dead Dagster runs marked failed, orphaned MLflow runs ended.
+
+    Made for the embedded defaults, where every run of the state folder runs on this machine:
+    a process is looked up by pid here. MLflow runs are ended only in the embedded SQLite store
+    (one that does not exist yet is not created); a shared MLflow server's are left alone.
+    """
     tracking = tracking or MLflowTracking()
     dead = mark_dead_runs_failed(instance)
     uri = tracking.resolved_tracking_uri()
-    absent = uri.startswith("sqlite:///") and not Path(uri.removeprefix("sqlite:///")).exists()
-    return Recovered(dead, [] if absent else end_orphaned_mlflow_runs(instance, tracking))
+    local = uri.startswith("sqlite:///") and Path(uri.removeprefix("sqlite:///")).exists()
+    return Recovered(dead, end_orphaned_mlflow_runs(instance, tracking) if local else [])
 
 
 def resumable_run(instance: DagsterInstance, job_name: str) -> DagsterRun | None:
@@ -201,3 +205,30 @@ def executed_steps(instance: DagsterInstance, run_id: str) -> Sequence[str]:
     """The step keys that started in run `run_id`, in order (what a resume recomputed)."""
     records = instance.get_records_for_run(run_id, of_type=DagsterEventType.STEP_START).records
     return [r.event_log_entry.step_key for r in records if r.event_log_entry.step_key]
+
+
+def resume_summary(instance: DagsterInstance, parent_id: str, resumed_id: str) -> str:
+    """What a resume redid and reused: the parent's succeeded steps not executed again, the steps
+    the resumed run executed, and the finished chunks its disciplinary runs reused."""
+    succeeded = {
+        r.event_log_entry.step_key
+        for r in instance.get_records_for_run(
+            parent_id, of_type=DagsterEventType.STEP_SUCCESS
+        ).records
+    }
+    executed = executed_steps(instance, resumed_id)
+    reused = {}
+    for record in instance.get_records_for_run(
+        resumed_id, of_type=DagsterEventType.ASSET_MATERIALIZATION
+    ).records:
+        materialization = record.event_log_entry.dagster_event.event_specific_data.materialization
+        if "resumed_chunks" in materialization.metadata:
+            name = materialization.asset_key.to_user_string()
+            reused[name] = materialization.metadata["resumed_chunks"].value
+    redone = sorted(succeeded & set(executed))
+    chunks = ", ".join(f"{name} {count}" for name, count in sorted(reused.items())) or "none"
+    return (
+        f"resumed run {resumed_id}: {len(succeeded)} steps finished in run {parent_id} were not "
+        f"executed again ({len(redone)} redone{': ' + ', '.join(redone) if redone else ''}); "
+        f"{len(executed)} steps executed; finished chunks reused: {chunks}"
+    )

@@ -1,6 +1,7 @@
 """The README's main command, timed: a rebuild at a scale into a state folder. Prints JSON.
 
     python benchmarks/full_rebuild.py [--scale paper] [--home <state folder>] [--job full_rebuild]
+    python benchmarks/full_rebuild.py --home <a finished rebuild's state folder> --analyse-only
 
 Runs `vehicle-assets rebuild --job <job> --scale <scale>` with `VEHICLE_ASSETS_HOME=<home>`
 (default: a fresh folder under the system's temporary folder) and reports:
@@ -15,6 +16,9 @@ Runs `vehicle-assets rebuild --job <job> --scale <scale>` with `VEHICLE_ASSETS_H
   0.5 s;
 - `store_mb`: the state folder's size on disk, in all and per part (dagster, mlflow.db,
   mlartifacts, data).
+
+With `--analyse-only` nothing runs: the newest run of `--job` in `--home` is read (a rebuild
+made before, by this script or by hand), and the command's wall time and peak memory are null.
 """
 
 from __future__ import annotations
@@ -141,10 +145,16 @@ def main() -> None:
     parser.add_argument("--scale", default="paper")
     parser.add_argument("--job", default="full_rebuild")
     parser.add_argument("--home", type=Path, default=None, help="the state folder (fresh default)")
+    parser.add_argument("--analyse-only", action="store_true", help="read --home's newest run")
     args = parser.parse_args()
+    if args.analyse_only and args.home is None:
+        parser.error("--analyse-only reads the newest run of a state folder: give --home")
     home = (args.home or Path(tempfile.mkdtemp(prefix="vehicle_assets_rebuild_"))).resolve()
     home.mkdir(parents=True, exist_ok=True)
-    wall_time_s, peak_rss_mb, status = _rebuild(home, args.job, args.scale)
+    if args.analyse_only:
+        wall_time_s, peak_rss_mb, status = None, None, None
+    else:
+        wall_time_s, peak_rss_mb, status = _rebuild(home, args.job, args.scale)
     log = _event_log(home, args.job)
     groups = _groups()
     steps = []
@@ -180,12 +190,14 @@ def main() -> None:
         json.dumps(
             {
                 "benchmark": "full_rebuild",
-                "command": f"VEHICLE_ASSETS_HOME={home} vehicle-assets rebuild --job {args.job} "
+                "command": None
+                if args.analyse_only
+                else f"VEHICLE_ASSETS_HOME={home} vehicle-assets rebuild --job {args.job} "
                 f"--scale {args.scale}",
                 "exit_status": status,
-                "wall_time_s": round(wall_time_s, 2),
+                "wall_time_s": round(wall_time_s, 2) if wall_time_s is not None else None,
                 **log["run"],
-                "peak_rss_mb": round(peak_rss_mb, 1),
+                "peak_rss_mb": round(peak_rss_mb, 1) if peak_rss_mb is not None else None,
                 "store_mb": {
                     "total": round(_folder_mb(home), 1),
                     **{n: round(_folder_mb(p), 1) for n, p in parts.items() if p.exists()},

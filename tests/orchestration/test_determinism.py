@@ -6,7 +6,8 @@ folder of a representative subset of the same graph: sampled cases, disciplinary
 sets, response surfaces and networks of one aerodynamic output (CL: vortex lattice, SCG) and one
 mass output (fuel_weight: the Aviary sizing). Compared: every parquet value to the last bit, every
 JSON value apart from MLflow ids, links and wall times, and each network's weights (the champion
-and its ensemble) by SHA-256 of the stored `weights.npz` and its metadata.
+and its ensemble) by SHA-256 of the stored `weights.npz`, with its metadata (but the training's
+wall time).
 """
 
 from __future__ import annotations
@@ -73,14 +74,18 @@ def _comparable(value):
     return value
 
 
-def _weights(home: Path, run_id: str) -> dict[str, str]:
-    """{path under the run's artifacts: SHA-256} of every weights and metadata file of a run."""
+def _weights(home: Path, run_id: str) -> dict[str, object]:
+    """Every network file of a run, by its path under the run's artifacts: the SHA-256 of each
+    `weights.npz`, and each `metadata.json` as its comparable JSON (its training info holds a
+    wall time)."""
     (artifacts,) = home.joinpath("mlartifacts").rglob(f"{run_id}/artifacts")
-    return {
-        str(path.relative_to(artifacts)): hashlib.sha256(path.read_bytes()).hexdigest()
-        for path in sorted(artifacts.rglob("*"))
-        if path.name in ("weights.npz", "metadata.json")
-    }
+    files: dict[str, object] = {}
+    for path in sorted(artifacts.rglob("*")):
+        if path.name == "weights.npz":
+            files[str(path.relative_to(artifacts))] = hashlib.sha256(path.read_bytes()).hexdigest()
+        elif path.name == "metadata.json":
+            files[str(path.relative_to(artifacts))] = _comparable(json.loads(path.read_text()))
+    return files
 
 
 @pytest.mark.parametrize("name", FRAMES)

@@ -27,6 +27,7 @@ from vehicle_assets.orchestration.scale import PROFILES, SCALE_ENV
 
 JOBS = ("full_rebuild", "retrain_networks", "reports_only")
 STOP_GRACE_S = 3.0
+RESUME_LATEST = "latest"
 
 
 def _environment(scale: str) -> dict[str, str]:
@@ -47,15 +48,58 @@ def _use_config(path: str | None) -> str:
     return config.name
 
 
+def _recover() -> None:
+    """The start-up clean-up: runs left behind by a killed rebuild are marked ended (recovery)."""
+    from dagster import DagsterInstance
+
+    from vehicle_assets.orchestration.recovery import recover
+
+    with DagsterInstance.from_config(str(prepare_dagster_home())) as instance:
+        for line in recover(instance).lines():
+            print(line, flush=True)
+
+
+def resume(job: str, scale: str, run_id: str) -> int:
+    """Re-execute the newest failed or killed run of `job` (or run `run_id`) from failure: what
+    finished is not recomputed. With nothing to resume, says so and runs nothing."""
+    from dagster import DagsterInstance
+
+    from vehicle_assets.orchestration import recovery
+
+    os.environ.update(_environment(scale))
+    with DagsterInstance.from_config(str(prepare_dagster_home())) as instance:
+        run = (
+            recovery.resumable_run(instance, job)
+            if run_id == RESUME_LATEST
+            else instance.get_run_by_id(run_id)
+        )
+        if run is None or run.status not in recovery.RESUMABLE:
+            print(f"nothing to resume: {recovery.resume_state(instance, job, run_id)}", flush=True)
+            return 0 if run_id == RESUME_LATEST else 2
+        print(
+            f"resuming run {run.run_id} of {run.job_name} from failure (scale {scale})", flush=True
+        )
+        result = recovery.resume(instance, run, tags={"vehicle_assets/scale": scale})
+        print(recovery.resume_summary(instance, run.run_id, result.run_id), flush=True)
+        print(f"run {result.run_id}: {'succeeded' if result.success else 'failed'}", flush=True)
+        return 0 if result.success else 1
+
+
 def rebuild(
     job: str,
     scale: str,
     select: Sequence[str] | None = None,
     executor: str = "multiprocess",
     dask_scheduler: str = "",
+    resume_run: str | None = None,
 ) -> int:
     """Materialise a job's assets (default: everything, at paper scale) on the persistent
-    instance, through the code location, so that the UI lists the run; 0 when it succeeded."""
+    instance, through the code location, so that the UI lists the run; 0 when it succeeded.
+    Runs a killed rebuild left behind are marked ended first (recovery); with `resume_run`, a
+    failed or killed run is re-executed from failure instead."""
+    _recover()
+    if resume_run is not None:
+        return resume(job, scale, resume_run)
     os.environ.update(_environment(scale))
     os.environ[EXECUTOR_ENV] = executor
     run_config = {}
@@ -166,6 +210,17 @@ def ui(scale: str, dagster_port: int, mlflow_port: int) -> int:
             signal.signal(signum, handler)
 
 
+def _port(text: str) -> int:
+    """A TCP port argument: an integer in 1..65535."""
+    try:
+        port = int(text)
+    except ValueError:
+        port = 0
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a TCP port (an integer in 1..65535)")
+    return port
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="vehicle-assets", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -186,10 +241,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar="ADDRESS",
         help="with --executor dask: a running scheduler (tcp://host:8786); empty: a local cluster",
     )
+    build.add_argument(
+        "--resume",
+        nargs="?",
+        const=RESUME_LATEST,
+        metavar="RUN_ID",
+        help="re-execute the newest failed or killed run of --job (or run RUN_ID) from failure: "
+        "finished steps and chunks are not recomputed",
+    )
     serve = commands.add_parser("ui", help="start the Dagster and MLflow UIs on 127.0.0.1")
     serve.add_argument("--scale", choices=sorted(PROFILES), default="paper")
-    serve.add_argument("--dagster-port", type=int, default=3000)
-    serve.add_argument("--mlflow-port", type=int, default=5000)
+    serve.add_argument("--dagster-port", type=_port, default=3000)
+    serve.add_argument("--mlflow-port", type=_port, default=5000)
     commands.add_parser("home", help="print where the state lives")
     args = parser.parse_args(argv)
     if args.command == "rebuild":
@@ -197,8 +260,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"aircraft: {_use_config(args.config)}", flush=True)
         except aircraft.AircraftConfigError as error:
             parser.error(str(error))
-        return rebuild(args.job, args.scale, args.select, args.executor, args.dask_scheduler)
+        return rebuild(
+            args.job, args.scale, args.select, args.executor, args.dask_scheduler, args.resume
+        )
     if args.command == "ui":
+        _recover()
         return ui(args.scale, args.dagster_port, args.mlflow_port)
     print(
         f"{HOME_ENV}={state_home()}\nDAGSTER_HOME={prepare_dagster_home()}\n"

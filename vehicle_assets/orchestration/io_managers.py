@@ -15,6 +15,7 @@ from dagster import (
     OutputContext,
 )
 
+from vehicle_assets.orchestration.concurrency import release_record_lock
 from vehicle_assets.orchestration.home import data_dir
 from vehicle_assets.orchestration.plots import frame_metadata
 from vehicle_assets.orchestration.provenance import SCALE_METADATA_KEY, SCALE_TAG
@@ -54,6 +55,12 @@ class AssetStorage(ConfigurableIOManager):
         return self._root().joinpath(*context.asset_key.path)
 
     def handle_output(self, context: OutputContext, obj: Any) -> None:
+        try:
+            self._write(context, obj)
+        finally:  # a value recorded (or not): the asset's record lock, if its step took one, goes
+            release_record_lock(context.asset_key.to_user_string())
+
+    def _write(self, context: OutputContext, obj: Any) -> None:
         profile_name = run_profile_name(context)
         if profile_name is not None:
             context.add_output_metadata({SCALE_METADATA_KEY: profile_name})

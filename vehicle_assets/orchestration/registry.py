@@ -123,7 +123,8 @@ def register_champion(
             if "already exists" not in str(error).lower():
                 raise
     if model_id is None:
-        source = f"{client.get_run(run_id).info.artifact_uri}/{MODEL_ARTIFACT_PATH}"
+        artifact_uri = retry_locked(lambda: client.get_run(run_id)).info.artifact_uri
+        source = f"{artifact_uri}/{MODEL_ARTIFACT_PATH}"
     else:
         source = f"models:/{model_id}"
     with _fluent_tracking_uri(tracking):

@@ -35,6 +35,7 @@ from vehicle_assets.metamodels.structured import structured_search
 from vehicle_assets.metamodels.structured import term_name as structured_term_name
 from vehicle_assets.metamodels.trainers import SlopeTargets
 from vehicle_assets.metamodels.training_policy import PAPER_TRAINING_POLICY, TrainingPolicy
+from vehicle_assets.orchestration.concurrency import acquire_record_lock, release_record_lock
 from vehicle_assets.orchestration.plots import markdown_image, new_figure, png_bytes
 from vehicle_assets.orchestration.registry import (
     MODEL_ARTIFACT_PATH,
@@ -340,11 +341,13 @@ def train_and_track(
         summary["run_id"] = parent_id
         summary["model_id"] = model_id
         summary["model_uri"] = model_uri
+        acquire_record_lock(f"network_{output}")  # released once the value is recorded
         summary["model_version"] = register_champion(tracking, output, parent_id, model_id)
         summary["run_link"] = tracking.run_link(parent_id)
         retry_locked(lambda: client.set_terminated(parent_id, "FINISHED"))
         return summary
     except BaseException:
+        release_record_lock(f"network_{output}")
         retry_locked(lambda: client.set_terminated(parent_id, "FAILED"))
         raise
 

@@ -147,8 +147,10 @@ def test_every_asset_that_depends_on_the_airplane_requires_the_aircraft_resource
         for key in graph.get_all_asset_keys()
         if "aircraft" not in graph.get(key).assets_def.required_resource_keys
     ]
-    # networks and response surfaces fit the training sets they are given, whatever the airplane
-    assert free and all(k.startswith(("network_", "response_surface_")) for k in free)
+    # networks and response surfaces fit the training sets they are given, whatever the airplane,
+    # and the calibrated error model the validation's residuals
+    fitted = ("network_", "response_surface_", "calibrated_error_model")
+    assert free and all(k.startswith(fitted) for k in free)
 
 
 def test_the_a320_example_reaches_sampling_sizing_and_a_network(tmp_path, monkeypatch):
@@ -199,7 +201,9 @@ def test_the_a320_example_reaches_sampling_sizing_and_a_network(tmp_path, monkey
 def test_rebuild_config_points_the_run_at_the_checked_file(tmp_path, monkeypatch):
     seen = {}
     monkeypatch.setenv("VEHICLE_ASSETS_CONFIG", "")  # restored (removed) after the test
-    monkeypatch.setattr(cli, "rebuild", lambda job, scale: seen.update(job=job, scale=scale) or 0)
+    monkeypatch.setattr(
+        cli, "rebuild", lambda job, scale, *rest: seen.update(job=job, scale=scale) or 0
+    )
     assert cli.main(["rebuild", "--scale", "smoke", "--config", str(A320)]) == 0
     assert seen == {"job": "full_rebuild", "scale": "smoke"}
     assert os.environ["VEHICLE_ASSETS_CONFIG"] == str(A320.resolve())

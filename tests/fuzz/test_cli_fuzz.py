@@ -76,8 +76,10 @@ def test_the_command_line_is_parsed_or_refused_by_name(argv):
         return  # the usage, printed
     assert argv[0] in ("rebuild", "ui", "home")
     if argv[0] == "rebuild":
-        ((_, (job, scale, resume)),) = calls
+        ((_, (job, scale, select, executor, dask_scheduler, resume)),) = calls
         assert job in cli.JOBS and scale in PROFILES and (resume is None or isinstance(resume, str))
+        assert select is None or all(isinstance(name, str) for name in select)
+        assert executor in cli.EXECUTORS and isinstance(dask_scheduler, str)
     elif argv[0] == "ui":
         ((_, (scale, dagster_port, mlflow_port)),) = calls
         assert scale in PROFILES and 1 <= dagster_port <= 65535 and 1 <= mlflow_port <= 65535

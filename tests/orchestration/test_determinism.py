@@ -30,7 +30,7 @@ FRAMES = (
     *(f"training_set_{o}" for o in OUTPUTS),
 )
 RECORDS = (*(f"response_surface_{o}" for o in OUTPUTS), *(f"network_{o}" for o in OUTPUTS))
-NOT_COMPARED = ("run_id", "run_link", "wall_time")
+NOT_COMPARED = ("run_id", "run_link", "wall_time", "model_id", "model_uri")
 """Keys that hold an MLflow id, a link or a measured time: they differ between any two runs."""
 
 

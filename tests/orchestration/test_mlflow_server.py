@@ -70,6 +70,7 @@ def _materialise_network(data, tracking_uri):
         list(defs.assets),
         selection=["network_CL"],
         resources={
+            **defs.resources,
             "io_manager": AssetStorage(base_dir=str(data)),
             "scale": ScaleResource(profile_name="smoke"),
             "mlflow": MLflowTracking(tracking_uri=tracking_uri),

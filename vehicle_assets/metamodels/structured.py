@@ -191,14 +191,17 @@ def _checksum(definition: Mapping[str, Any]) -> str:
 
 
 def load_any(directory: str | Path) -> Model | StructuredModel:
-    """The model stored in `directory`: a StructuredModel where it holds structure.json, else a
-    Model (Model.load_directory's rules)."""
+    """The model stored in `directory`: a StructuredModel where it (or exactly one folder below
+    it, as in a downloaded MLflow model) holds structure.json, else a Model
+    (Model.load_directory's rules)."""
     path = Path(directory)
     if (path / STRUCTURE_FILE).is_file():
         return StructuredModel.load_directory(path)
-    found = sorted(path.glob(f"*/{STRUCTURE_FILE}")) if path.is_dir() else []
+    found = sorted(path.rglob(STRUCTURE_FILE)) if path.is_dir() else []
     if len(found) == 1:
         return StructuredModel.load_directory(found[0].parent)
+    if len(found) > 1:
+        raise ModelIntegrityError(f"{path}: {len(found)} {STRUCTURE_FILE} files below it, not one")
     return Model.load_directory(path)
 
 

@@ -105,3 +105,25 @@ def test_bad_slope_targets_are_named():
         fit_network(
             X, X[:, 0], hidden=2, algorithm="br", epochs=2, slopes=SlopeTargets((0,), X[:, :1])
         )
+
+
+def test_sobolev_jacobian_matches_autograd():
+    """Levenberg-Marquardt's errors on values and slopes and their analytic Jacobian equal
+    torch's to 1e-12; their sum of squares over n is the Sobolev loss."""
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1, 1, (30, 4))
+    y, _ = _function(X)
+    net = BatchedNetwork([3, 5], 4, MapMinMax.fit(X), MapMinMax.fit(y), torch.float64)
+    theta = net.initialize([1, 2])
+    xs, ys = net.scaled_data(X, y)
+    columns = [0, 2]
+    targets = torch.as_tensor(rng.normal(size=(30, 2)))
+    weights = torch.tensor([0.7, 1.3], dtype=torch.float64)
+    errors, jacobian = net.sobolev_errors_and_jacobian(theta, xs, ys, columns, targets, weights)
+    full = torch.autograd.functional.jacobian(
+        lambda t: net.sobolev_errors(t, xs, ys, columns, targets, weights), theta
+    )
+    expected = torch.stack([full[b, :, b, :] for b in range(2)])
+    assert float(((jacobian - expected) * net.mask[:, None, :]).abs().max()) < 1e-12
+    loss, _ = net.sobolev_mse_and_grad(theta, xs, ys, columns, targets, weights)
+    assert torch.allclose((errors * errors).sum(dim=1) / 30, loss, rtol=0, atol=1e-12)

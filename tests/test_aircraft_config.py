@@ -161,7 +161,7 @@ def test_the_a320_example_reaches_sampling_sizing_and_a_network(tmp_path, monkey
 
     from vehicle_assets.orchestration.assets import design, disciplines, metamodels
     from vehicle_assets.orchestration.io_managers import AssetStorage
-    from vehicle_assets.orchestration.resources import MLflowTracking
+    from vehicle_assets.orchestration.resources import MLflowTracking, TrainingResource
 
     monkeypatch.setenv("VEHICLE_ASSETS_HOME", str(tmp_path))
     config = aircraft.load(A320)
@@ -171,6 +171,7 @@ def test_the_a320_example_reaches_sampling_sizing_and_a_network(tmp_path, monkey
         "scale": ScaleResource(profile_name="smoke"),
         "mlflow": MLflowTracking(),
         "aircraft": AircraftResource(path=str(A320)),
+        "training": TrainingResource(),
     }
     with DagsterInstance.ephemeral() as instance:
         result = materialize(

@@ -214,11 +214,12 @@ def test_dagster_lists_the_cli_run_and_shows_the_reports_figures(
     page lists it, and the report's figures load in its metadata."""
     from dagster import DagsterInstance, RunsFilter
 
-    from vehicle_assets.orchestration.home import dagster_home
 
-    home = dagster_home()
+    state = tmp_path / "state"  # a copy: the session's state keeps the runs it has
+    shutil.copytree(smoke_home, state)
+    home = state / "dagster"
     port = _free_port()
-    env = {**os.environ, "DAGSTER_HOME": str(home), "VEHICLE_ASSETS_HOME": str(smoke_home)}
+    env = {**os.environ, "DAGSTER_HOME": str(home), "VEHICLE_ASSETS_HOME": str(state)}
     cli = [sys.executable, "-m", "vehicle_assets.cli", "rebuild", "--scale", "smoke"]
     cli += ["--select", "handling_quality_report"]
     done = subprocess.run(cli, env=env, capture_output=True, text=True, timeout=900)

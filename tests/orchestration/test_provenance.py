@@ -83,6 +83,10 @@ def test_every_materialisation_of_the_smoke_rebuild_names_its_scale_and_code_ver
         assert materialisation.metadata[provenance.SCALE_METADATA_KEY].value == "smoke"
         recorded = materialisation.tags["dagster/code_version"]
         assert recorded == graph.get(materialisation.asset_key).code_version
+    from vehicle_assets.definitions import TRAINING_PROFILE_NAME
+    from vehicle_assets.orchestration.aircraft import combined_code_version, config_from
+
     (design_cases,) = [m for m in materialisations if m.asset_key.path == ["sizing_cases"]]
-    expected = code_version(inspect.getsource(design), "smoke")
+    code = code_version(inspect.getsource(design), "smoke", TRAINING_PROFILE_NAME)
+    expected = combined_code_version(code, config_from())
     assert design_cases.tags["dagster/code_version"] == expected

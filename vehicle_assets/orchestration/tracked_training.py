@@ -206,7 +206,14 @@ def _log_datasets(client, run_id: str, output: str, training_set: pd.DataFrame) 
         inputs.append(
             DatasetInput(dataset._to_mlflow_entity(), [InputTag(MLFLOW_DATASET_CONTEXT, context)])
         )
-    retry_locked(lambda: client.log_inputs(run_id, datasets=inputs))
+    for attempt in range(5):  # two runs logging one dataset at once: the loser's insert collides
+        try:
+            retry_locked(lambda: client.log_inputs(run_id, datasets=inputs))
+            return
+        except Exception as error:
+            if "UNIQUE constraint failed: datasets" not in str(error) or attempt == 4:
+                raise
+            time.sleep(0.2 * (attempt + 1))
 
 
 def train_and_track(
@@ -402,7 +409,7 @@ def _search(
             "quadratic": searches[first].quadratic,
             "curve_label": first,
             "curve_optimum": searches[first].optimum_hidden,
-            "history": None,
+            "history": searches[first].best.history,
             "searches": searches,
         }
     slopes, slopes_val = None, None

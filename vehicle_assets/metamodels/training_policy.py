@@ -126,7 +126,8 @@ derivative's network by trainlm (300 epochs) over Nh 8, 16, 24 with the paper's 
 three retrains; the fin's position, which the paper's Table 1 holds fixed in the lateral runs,
 varied there and an input of the lateral networks (its arm sets Cn_beta: with it at the baseline,
 the paper-scale structured Cn_beta matches the lattice's to about 1 % on fresh cruise designs;
-with it varied as Table 1 varies it and unseen, both networks miss by up to 60 %); everything
+with it varied as Table 1 varies it and unseen, both networks miss by 20-70 % on most designs and
+get the sign wrong near neutral directional stability); everything
 else as the paper. Measured on the paper-scale training sets: Cn_beta in symmetric flight to R
 0.9998 (Nh 16) against 0.994 for the slope of the value network."""
 

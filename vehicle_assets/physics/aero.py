@@ -828,9 +828,9 @@ def evaluate_with_derivatives_batch(
 
     Every perturbed case is solved in the same call as its base case, so that all but the Mach
     steps reuse the base case's lattice matrix (one per design and Mach): at paper scale the
-    lateral runs with five slopes took 31.5 s, the longitudinal runs' values alone 17.7 s. A row is valid when its base case
-    is (the ranges checked as evaluate_batch checks them) and every perturbed case solved; a
-    step may cross a range limit (the lattice is defined past it).
+    lateral runs with five slopes took 31.5 s, the longitudinal runs' values alone 17.7 s. A row
+    is valid when its base case is (the ranges checked as evaluate_batch checks them) and every
+    perturbed case solved; a step may cross a range limit (the lattice is defined past it).
     """
     design_space.check_columns(designs, "designs")
     design_space.check_columns(conditions, "conditions", CONDITION_COLUMNS)

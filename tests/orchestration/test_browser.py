@@ -214,7 +214,6 @@ def test_dagster_lists_the_cli_run_and_shows_the_reports_figures(
     page lists it, and the report's figures load in its metadata."""
     from dagster import DagsterInstance, RunsFilter
 
-
     state = tmp_path / "state"  # a copy: the session's state keeps the runs it has
     shutil.copytree(smoke_home, state)
     home = state / "dagster"

@@ -142,7 +142,11 @@ def test_the_cli_run_materialised_the_asset_in_the_moved_state(moved, cli_run):
     assert materialization.metadata["scale_profile"].value == "smoke"
     import inspect
 
-    expected = code_version(inspect.getsource(design), "smoke")
+    from vehicle_assets.definitions import TRAINING_PROFILE_NAME
+    from vehicle_assets.orchestration.aircraft import combined_code_version, config_from
+
+    code = code_version(inspect.getsource(design), "smoke", TRAINING_PROFILE_NAME)
+    expected = combined_code_version(code, config_from())
     assert materialization.tags["dagster/code_version"] == expected
     assert not moved["first"].exists()
 

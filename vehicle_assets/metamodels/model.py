@@ -41,6 +41,19 @@ DEFINING_FIELDS = (
 NETWORK_ARRAYS = ("W1", "b1", "W2", "b2")
 
 
+def input_matrix(frame: Any, input_names: Sequence[str], output_name: str) -> np.ndarray:
+    """The (n, k) float array of a model's named inputs from a DataFrame or mapping of columns
+    (KeyError naming the missing ones), or an (n, k) / (k,) array as given."""
+    if isinstance(frame, pd.DataFrame | Mapping):
+        missing = [n for n in input_names if n not in frame]
+        if missing:
+            raise KeyError(f"{output_name} model needs input columns {missing}")
+        columns = [np.asarray(frame[n], dtype=np.float64).reshape(-1) for n in input_names]
+        return np.column_stack(columns)
+    X = np.asarray(frame, dtype=np.float64)
+    return X[None, :] if X.ndim == 1 else X
+
+
 class ModelIntegrityError(ValueError):
     """A stored model that is unreadable, inconsistent or altered since it was saved."""
 
@@ -106,14 +119,7 @@ class Model:
         )
 
     def _matrix(self, frame: Any) -> np.ndarray:
-        if isinstance(frame, pd.DataFrame | Mapping):
-            missing = [n for n in self.input_names if n not in frame]
-            if missing:
-                raise KeyError(f"{self.output_name} model needs input columns {missing}")
-            columns = [np.asarray(frame[n], dtype=np.float64).reshape(-1) for n in self.input_names]
-            return np.column_stack(columns)
-        X = np.asarray(frame, dtype=np.float64)
-        return X[None, :] if X.ndim == 1 else X
+        return input_matrix(frame, self.input_names, self.output_name)
 
     def predict(self, frame: pd.DataFrame | Mapping | np.ndarray) -> np.ndarray:
         """Predictions (n,) for the named input columns of `frame` (or an (n, k) array)."""

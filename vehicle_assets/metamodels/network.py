@@ -332,12 +332,17 @@ class BatchedNetwork:
         scaled = np.asarray(slopes, dtype=np.float64) * gain_y / gain_x
         return torch.as_tensor(scaled, dtype=self.dtype)
 
-    def slopes(self, theta: torch.Tensor, xs: torch.Tensor, columns: Sequence[int]) -> torch.Tensor:
-        """The networks' slopes d out / d xs[columns] (B, n, m) in scaled units."""
+    def _hidden(self, theta: torch.Tensor, xs: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """W1 (B, H, k), W2 (B, H), the 2-D inputs (n, k), the hidden activations A (B, n, H) and
+        their tanh slopes S = 1 - A^2, which every slope computation starts from."""
         W1, b1, W2, _ = self.unpack(theta)
         x2 = xs if xs.dim() == 2 else xs[0]
         A = torch.matmul(x2, W1.transpose(1, 2)).add_(b1[:, None, :]).tanh_()
-        S = 1.0 - A * A
+        return W1, W2, x2, A, 1.0 - A * A
+
+    def slopes(self, theta: torch.Tensor, xs: torch.Tensor, columns: Sequence[int]) -> torch.Tensor:
+        """The networks' slopes d out / d xs[columns] (B, n, m) in scaled units."""
+        W1, W2, _, _, S = self._hidden(theta, xs)
         return torch.matmul(S * W2[:, None, :], W1[:, :, list(columns)])
 
     def sobolev_mse_and_grad(
@@ -354,11 +359,8 @@ class BatchedNetwork:
         loss = mean_i (out_i - y_i)^2 + mean_i sum_j w_j (d out_i / d x_ij - t_ij)^2 over the
         inputs j in `columns`, all in scaled units: slope_targets t (n, m), slope_weights w (m,).
         """
-        W1, b1, W2, _ = self.unpack(theta)
-        x2 = xs if xs.dim() == 2 else xs[0]
+        W1, W2, x2, A, S = self._hidden(theta, xs)  # A, S: (B, n, H)
         cols = list(columns)
-        A = torch.matmul(x2, W1.transpose(1, 2)).add_(b1[:, None, :]).tanh_()  # (B, n, H)
-        S = 1.0 - A * A
         e = torch.matmul(A, W2[:, :, None])[:, :, 0] + theta[:, -1:] - ys
         W1c = W1[:, :, cols]  # (B, H, m)
         R = torch.matmul(S * W2[:, None, :], W1c) - slope_targets  # (B, n, m)
@@ -403,13 +405,10 @@ class BatchedNetwork:
         Levenberg-Marquardt on values and slopes (analytic: slope_ij = sum_h W2_h S_ih W1_hj,
         S = 1 - tanh^2)."""
         e, J_value = self.errors_and_jacobian(theta, xs, ys)
-        W1, b1, W2, _ = self.unpack(theta)
-        x2 = xs if xs.dim() == 2 else xs[0]
+        W1, W2, x2, A, S = self._hidden(theta, xs)
         cols = list(columns)
         B, n = e.shape
         H, k, m = self.h_max, self.n_inputs, len(cols)
-        A = torch.matmul(x2, W1.transpose(1, 2)).add_(b1[:, None, :]).tanh_()
-        S = 1.0 - A * A
         W1c = W1[:, :, cols].transpose(1, 2)  # (B, m, H)
         root_w = slope_weights.sqrt()
         R = (torch.matmul(S * W2[:, None, :], W1c.transpose(1, 2)) - slope_targets) * root_w

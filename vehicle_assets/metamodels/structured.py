@@ -31,7 +31,12 @@ import numpy as np
 import pandas as pd
 
 from vehicle_assets.design_space import METAMODEL_INPUTS
-from vehicle_assets.metamodels.model import CHECKSUM_KEY, Model, ModelIntegrityError
+from vehicle_assets.metamodels.model import (
+    CHECKSUM_KEY,
+    Model,
+    ModelIntegrityError,
+    input_matrix,
+)
 from vehicle_assets.metamodels.outputs import ANTISYMMETRIC_INPUTS
 
 STRUCTURE_FILE = "structure.json"
@@ -94,14 +99,7 @@ class StructuredModel:
         return f"StructuredModel({self.output_name!r}, terms={list(self.terms)})"
 
     def _matrix(self, frame: Any) -> np.ndarray:
-        if isinstance(frame, pd.DataFrame | Mapping):
-            missing = [n for n in self.input_names if n not in frame]
-            if missing:
-                raise KeyError(f"{self.output_name} model needs input columns {missing}")
-            columns = [np.asarray(frame[n], dtype=np.float64).reshape(-1) for n in self.input_names]
-            return np.column_stack(columns)
-        X = np.asarray(frame, dtype=np.float64)
-        return X[None, :] if X.ndim == 1 else X
+        return input_matrix(frame, self.input_names, self.output_name)
 
     def predict(self, frame: pd.DataFrame | Mapping | np.ndarray) -> np.ndarray:
         """Predictions (n,) for the named input columns of `frame` (or an (n, k) array)."""

@@ -14,7 +14,12 @@ from pathlib import Path
 
 from vehicle_assets import aircraft
 from vehicle_assets.orchestration.aircraft import CONFIG_ENV
-from vehicle_assets.orchestration.concurrency import EXECUTOR_ENV, EXECUTORS
+from vehicle_assets.orchestration.concurrency import (
+    EXECUTOR_ENV,
+    EXECUTORS,
+    StateBusyError,
+    rebuild_lock,
+)
 from vehicle_assets.orchestration.home import (
     HOME_ENV,
     mlflow_artifact_dir,
@@ -96,7 +101,24 @@ def rebuild(
     """Materialise a job's assets (default: everything, at paper scale) on the persistent
     instance, through the code location, so that the UI lists the run; 0 when it succeeded.
     Runs a killed rebuild left behind are marked ended first (recovery); with `resume_run`, a
-    failed or killed run is re-executed from failure instead."""
+    failed or killed run is re-executed from failure instead. A second rebuild on a state folder
+    while one runs there is refused (exit status 3)."""
+    try:
+        with rebuild_lock():
+            return _rebuild(job, scale, select, executor, dask_scheduler, resume_run)
+    except StateBusyError as error:
+        print(f"error: {error}", file=sys.stderr, flush=True)
+        return 3
+
+
+def _rebuild(
+    job: str,
+    scale: str,
+    select: Sequence[str] | None,
+    executor: str,
+    dask_scheduler: str,
+    resume_run: str | None,
+) -> int:
     _recover()
     if resume_run is not None:
         return resume(job, scale, resume_run)

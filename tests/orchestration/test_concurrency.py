@@ -2,8 +2,10 @@
 registry version is duplicated, and the asset's record names the version `champion` points at.
 
 The two runs are two processes materialising `network_fuel_weight` (the cheapest smoke network)
-on one state folder (one Dagster home, one MLflow SQLite store), from the training set and
-response surface of the session's smoke rebuild copied into it.
+on one new state folder (one Dagster home, which both create at once, and one MLflow SQLite
+store), from the training set and response surface of the session's smoke rebuild copied into it.
+
+A second CLI rebuild on a state folder while one runs is refused with a clear message.
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ MATERIALISE = """
 import sys
 from dagster import AssetKey, DagsterInstance, materialize
 from vehicle_assets.definitions import defs
+from vehicle_assets.orchestration.home import prepare_dagster_home
+prepare_dagster_home()  # as the CLI does: both processes open a new home at the same moment
 with DagsterInstance.get() as instance:
     result = materialize(
         list(defs.assets), selection=[AssetKey(sys.argv[1])], resources=defs.resources,
@@ -49,9 +53,7 @@ def _environment(home: Path) -> dict[str, str]:
 @pytest.fixture(scope="module")
 def two_at_once(smoke_rebuild, smoke_home, tmp_path_factory):
     """(state folder, the two processes' outputs) after both trainings ran at the same moment."""
-    home = tmp_path_factory.mktemp("two_at_once")
-    (home / "dagster").mkdir()
-    (home / "dagster" / "dagster.yaml").write_text("telemetry:\n  enabled: false\n")
+    home = tmp_path_factory.mktemp("two_at_once")  # no Dagster home yet: both create it
     (home / "data").mkdir()
     for name in (f"training_set_{OUTPUT}.parquet", f"response_surface_{OUTPUT}.json"):
         shutil.copy(smoke_home / "data" / name, home / "data" / name)
@@ -126,3 +128,52 @@ def test_a_record_lock_held_by_one_process_makes_another_wait(tmp_path, monkeypa
     acquired = float(waiting.communicate(timeout=60)[0])
     assert waiting.returncode == 0 and acquired >= released
     assert concurrency.record_lock_path("network_CL").parent == tmp_path / "locks"
+
+
+def test_a_second_rebuild_on_a_busy_state_folder_is_refused_by_name(tmp_path, monkeypatch):
+    monkeypatch.setenv("VEHICLE_ASSETS_HOME", str(tmp_path))
+    with concurrency.rebuild_lock():
+        refused = subprocess.run(
+            [sys.executable, "-m", "vehicle_assets.cli", "rebuild", "--scale", "smoke"],
+            env=_environment(tmp_path),
+            cwd=REPOSITORY,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+    assert refused.returncode == 3, refused.stderr
+    assert f"another rebuild is running on the state folder {tmp_path}" in refused.stderr
+    assert f"process {os.getpid()}" in refused.stderr
+    # refused before anything started: no Dagster run, no MLflow store
+    assert not (tmp_path / "dagster" / "history").exists()
+    assert not (tmp_path / "mlflow.db").exists()
+
+
+HOLD_REBUILD_LOCK = """
+import time
+from vehicle_assets.orchestration.concurrency import rebuild_lock
+with rebuild_lock():
+    print("holding", flush=True)
+    time.sleep(600)
+"""
+
+
+def test_a_killed_rebuild_does_not_block_the_next(tmp_path, monkeypatch):
+    monkeypatch.setenv("VEHICLE_ASSETS_HOME", str(tmp_path))
+    holder = subprocess.Popen(
+        [sys.executable, "-c", HOLD_REBUILD_LOCK],
+        env=_environment(tmp_path),
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    assert holder.stdout.readline().strip() == "holding"
+    with (
+        pytest.raises(concurrency.StateBusyError, match=f"process {holder.pid}"),
+        concurrency.rebuild_lock(),
+    ):
+        pass
+    os.killpg(holder.pid, 9)
+    holder.wait(timeout=30)
+    with concurrency.rebuild_lock():
+        assert f"process {os.getpid()}" in concurrency.rebuild_lock_path().read_text()

@@ -1,9 +1,13 @@
 """How many steps run at once, each step's share of the cores, what runs them (the
-multiprocess executor on this machine or a Dask cluster), and the per-asset record locks that
-keep concurrent runs of one asset in order."""
+multiprocess executor on this machine or a Dask cluster), the per-asset record locks that keep
+concurrent runs of one asset in order, and the state folder's rebuild lock that refuses a second
+CLI rebuild while one runs."""
 
 import fcntl
 import os
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TextIO
 
@@ -160,3 +164,40 @@ def release_record_lock(asset_name: str) -> None:
     if handle is not None:
         fcntl.flock(handle, fcntl.LOCK_UN)
         handle.close()
+
+
+class StateBusyError(RuntimeError):
+    """Another rebuild holds the state folder."""
+
+
+def rebuild_lock_path() -> Path:
+    """The state folder's rebuild lock (`$VEHICLE_ASSETS_HOME/locks/rebuild.lock`)."""
+    return state_home() / "locks" / "rebuild.lock"
+
+
+@contextmanager
+def rebuild_lock() -> Iterator[None]:
+    """Hold the state folder's rebuild lock for one CLI rebuild or resume. A second one started
+    on the same folder while it runs is refused at once (StateBusyError, naming the folder and
+    the process that holds it), not interleaved with it. The system releases the lock if the
+    holder dies, so a killed rebuild never blocks the next."""
+    path = rebuild_lock_path()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a+") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "a process"
+            raise StateBusyError(
+                f"another rebuild is running on the state folder {state_home()} ({holder}); "
+                "wait for it to finish, or give this one its own folder with VEHICLE_ASSETS_HOME"
+            ) from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"process {os.getpid()}, started {time.strftime('%Y-%m-%d %H:%M:%S')}\n")
+        handle.flush()
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)

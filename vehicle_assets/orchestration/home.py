@@ -44,13 +44,27 @@ def mlflow_artifact_dir() -> Path:
     return state_home() / "mlartifacts"
 
 
-def prepare_dagster_home() -> Path:
-    """Create the persistent Dagster home (the multiprocess executor needs one) and return it."""
-    home = dagster_home()
+DAGSTER_CONFIG = "telemetry:\n  enabled: false\nrun_queue:\n  max_concurrent_runs: 1\n"
+
+
+def prepare_dagster_home(home: Path | None = None) -> Path:
+    """Create the persistent Dagster home (the multiprocess executor needs one), with its SQLite
+    storage, and return it. The storage is created once, under a file lock: two processes that
+    open a new home at the same moment would otherwise both create its tables ("table ...
+    already exists")."""
+    home = (home or dagster_home()).resolve()
     home.mkdir(parents=True, exist_ok=True)
-    config = home / "dagster.yaml"
-    if not config.exists():
-        config.write_text("telemetry:\n  enabled: false\nrun_queue:\n  max_concurrent_runs: 1\n")
+    with exclusive(home / ".prepare.lock"):
+        config = home / "dagster.yaml"
+        if not config.exists():
+            config.write_text(DAGSTER_CONFIG)
+        ready = home / ".storage_ready"
+        if not ready.exists():
+            from dagster import DagsterInstance
+
+            with DagsterInstance.from_config(str(home)):
+                pass  # opening the instance creates its run, event-log and schedule tables
+            ready.write_text("")
     return home
 
 

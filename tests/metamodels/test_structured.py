@@ -1,6 +1,8 @@
-"""Structured metamodels: terms that are networks times antisymmetric inputs."""
+"""Structured metamodels: terms that are networks times antisymmetric inputs, and (CL, Cm) a
+base network plus terms in elevator and pitch rate."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -8,15 +10,19 @@ import pytest
 import torch
 
 from vehicle_assets.design_space import METAMODEL_INPUTS, sample_cases
-from vehicle_assets.metamodels.datasets import SPLIT, TARGET, slope_column
+from vehicle_assets.metamodels.datasets import SPLIT, TARGET, TARGET_AT_ZERO, slope_column
 from vehicle_assets.metamodels.model import ModelIntegrityError
 from vehicle_assets.metamodels.outputs import ANTISYMMETRIC_INPUTS
 from vehicle_assets.metamodels.structured import (
+    BASE,
     StructuredModel,
+    has_base,
     load_any,
     multipliers,
     structured_search,
+    structured_training_set,
     symmetric_inputs,
+    term_name,
 )
 
 DERIVATIVE_SCALE = {
@@ -105,3 +111,115 @@ def test_structured_model_round_trips_and_refuses_tampering(fitted, tmp_path):
     structure.write_text(json.dumps(document))
     with pytest.raises(ModelIntegrityError, match="structure.json"):
         load_any(folder)
+
+
+LONGITUDINAL = ("elevator_deg", "q_hat")
+
+
+def _longitudinal_terms(frame: pd.DataFrame) -> dict[str, np.ndarray]:
+    """A known base term and elevator and pitch-rate derivatives of the design and condition:
+    lift grows with alpha and the tail's span, the elevator's power with the tail's span."""
+    tail = frame["htail_span_ft"].to_numpy() / 40.0
+    alpha = np.radians(frame["alpha_deg"].to_numpy())
+    mach = frame["mach"].to_numpy()
+    return {
+        "1": 0.3 + 5.0 * alpha * (1.0 + 0.3 * mach) + 0.2 * tail * np.cos(alpha),
+        "elevator_deg": 0.01 * tail / np.sqrt(1.0 - mach**2),
+        "q_hat": 8.0 * tail * (1.0 + 0.2 * np.sin(alpha)),
+    }
+
+
+def _longitudinal_set(n: int, seed: int) -> pd.DataFrame:
+    cases = sample_cases("longitudinal_aero", n, seed=seed)
+    frame = cases[METAMODEL_INPUTS["CL"]].astype(float).reset_index(drop=True)
+    terms = _longitudinal_terms(frame)
+    frame[TARGET] = terms["1"] + sum(terms[k] * frame[k].to_numpy() for k in LONGITUDINAL)
+    for k in LONGITUDINAL:
+        frame[slope_column(k)] = terms[k]
+    frame[TARGET_AT_ZERO] = terms["1"]
+    frame["case_id"] = np.arange(n)
+    frame[SPLIT] = np.where(np.arange(n) < int(0.8 * n), "train", "validation")
+    return frame
+
+
+@pytest.fixture(scope="module")
+def longitudinal():
+    return structured_search(
+        "CL",
+        _longitudinal_set(400, seed=21),
+        seed=lambda name: 5,
+        nh_start=4,
+        nh_step=4,
+        nh_max=8,
+        repeats=1,
+        retrains=1,
+        epochs=60,
+        algorithm="lm",
+    )
+
+
+def test_longitudinal_terms_are_a_base_and_the_elevator_and_pitch_rate():
+    assert multipliers("CL") == list(LONGITUDINAL) == multipliers("Cm")
+    assert has_base("CL") and has_base("Cm") and not has_base("Cn")
+    assert set(symmetric_inputs("CL")) == set(METAMODEL_INPUTS["CL"]) - set(LONGITUDINAL)
+    assert term_name("CL", BASE) == "CL_0"
+
+
+def test_longitudinal_model_is_its_base_plus_its_terms(longitudinal):
+    """predict = C0 + D_elevator * elevator + D_q * q_hat (to 1e-12); the autograd slopes by
+    elevator and q_hat, as the dynamic model takes them, are the term networks (to 1e-10); the
+    base term learned the value at elevator = q = 0 (within 3 % RMS of its spread on fresh
+    cases, from a 320-case training set)."""
+    model = longitudinal.best
+    assert list(model.terms) == ["CL_0", "dCL_delevator_deg", "dCL_dq_hat"]
+    fresh = _longitudinal_set(200, seed=22)
+    X = fresh[model.input_names]
+    terms = model.term_values(X)
+    expected = terms["CL_0"] + sum(
+        terms[term_name("CL", k)] * X[k].to_numpy() for k in LONGITUDINAL
+    )
+    np.testing.assert_allclose(model.predict(X), expected, rtol=0, atol=1e-12)
+    x = torch.as_tensor(X.to_numpy(float)).requires_grad_(True)
+    (grad,) = torch.autograd.grad(model.predict_torch(x).sum(), x)
+    np.testing.assert_allclose(
+        model.predict_torch(x).detach().numpy(), model.predict(X), rtol=0, atol=1e-10
+    )
+    for k in LONGITUDINAL:
+        got = grad[:, model.input_names.index(k)].numpy()
+        np.testing.assert_allclose(got, terms[term_name("CL", k)], rtol=0, atol=1e-10)
+    truth = _longitudinal_terms(fresh)["1"]
+    rms = np.sqrt(np.mean((terms["CL_0"] - truth) ** 2))
+    assert rms / np.std(truth) < 0.03
+
+
+def test_longitudinal_model_round_trips(longitudinal, tmp_path):
+    model = longitudinal.best
+    loaded = load_any(model.save(tmp_path / "model"))
+    assert isinstance(loaded, StructuredModel)
+    assert loaded.term_multipliers["CL_0"] == BASE
+    X = _longitudinal_set(50, seed=23)[model.input_names]
+    assert np.array_equal(loaded.predict(X), model.predict(X))
+
+
+def test_base_target_is_the_value_at_zero_or_the_residual():
+    """'at_zero' takes TARGET_AT_ZERO; 'residual' the value less the slope terms, which for an
+    exactly linear coefficient is the same to 1e-12; an unknown choice is refused by name."""
+    frame = _longitudinal_set(40, seed=24)
+    at_zero = structured_training_set(frame, BASE, "CL", "at_zero")
+    residual = structured_training_set(frame, BASE, "CL", "residual")
+    assert not set(LONGITUDINAL) & set(at_zero.columns)
+    np.testing.assert_allclose(at_zero[TARGET], frame[TARGET_AT_ZERO], rtol=0, atol=0)
+    np.testing.assert_allclose(residual[TARGET], at_zero[TARGET], rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="base_target 'mean'"):
+        structured_training_set(frame, BASE, "CL", "mean")
+
+
+def test_a_lateral_model_saved_before_base_terms_still_loads():
+    """tests/metamodels/data/structured_lateral_v1: a Cn model saved by the lateral-only
+    StructuredModel (no base term in its structure.json) loads and predicts what it predicted
+    when it was saved (to 1e-15)."""
+    folder = Path(__file__).parent / "data" / "structured_lateral_v1"
+    saved = np.load(folder.with_name("structured_lateral_v1_predictions.npz"))
+    model = load_any(folder)
+    assert isinstance(model, StructuredModel) and BASE not in model.term_multipliers.values()
+    np.testing.assert_allclose(model.predict(saved["X"]), saved["y"], rtol=0, atol=1e-15)

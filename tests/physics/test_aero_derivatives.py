@@ -82,3 +82,41 @@ def test_bad_derivative_requests_are_named(cases):
     result = aero.evaluate_with_derivatives_batch(designs, out_of_range, ["beta_deg"])
     assert result["valid"].tolist() == [True, False]
     assert "beta_deg" in result["reason"].iloc[1]
+
+
+LONGITUDINAL = ("elevator_deg", "q_hat")
+
+
+def test_elevator_and_pitch_rate_slopes_and_values_at_zero(cases):
+    """With zero_at = elevator, q_hat (as the longitudinal runs take them) each slope equals
+    (C(x0 + h) - C(x0 - h)) / 2h at elevator = q_hat = 0 from separate evaluate_batch calls to
+    1e-12, and values_at_zero's columns equal evaluate_batch there to 1e-14 while the values stay
+    the case's; the baseline's elevator is a pitch-down control (Cm_de < 0, CL_de > 0) and its
+    pitch damping Cm_q < 0."""
+    designs, conditions = cases
+    conditions = conditions.assign(q_hat=[0.004, -0.002])
+    wanted = ["CL", "Cm"]
+    result = aero.evaluate_with_derivatives_batch(
+        designs, conditions, LONGITUDINAL, wanted, zero_at=LONGITUDINAL, values_at_zero=True
+    )
+    assert result["valid"].all()
+    zeroed = conditions.assign(elevator_deg=0.0, q_hat=0.0)
+    at_zero = aero.evaluate_batch(designs, zeroed)
+    at_case = aero.evaluate_batch(designs, conditions)
+    for c in wanted:
+        np.testing.assert_allclose(
+            result[aero.value_at_zero_column(c)], at_zero[c], rtol=0, atol=1e-14
+        )
+        np.testing.assert_allclose(result[c], at_case[c], rtol=0, atol=1e-14)
+        assert np.abs(result[c] - result[aero.value_at_zero_column(c)]).min() > 1e-3
+    for name in LONGITUDINAL:
+        h = aero.DERIVATIVE_STEPS[name]
+        plus = aero.evaluate_batch(designs, zeroed.assign(**{name: h}))
+        minus = aero.evaluate_batch(designs, zeroed.assign(**{name: -h}))
+        for c in wanted:
+            expected = (plus[c] - minus[c]).to_numpy() / (2 * h)
+            got = result[aero.derivative_column(c, name)].to_numpy()
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    assert (result[aero.derivative_column("Cm", "elevator_deg")] < 0).all()
+    assert (result[aero.derivative_column("CL", "elevator_deg")] > 0).all()
+    assert (result[aero.derivative_column("Cm", "q_hat")] < 0).all()

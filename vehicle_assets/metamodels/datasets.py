@@ -8,9 +8,12 @@ import numpy as np
 import pandas as pd
 
 from vehicle_assets.design_space import METAMODEL_INPUTS
-from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, SLOPE_INPUTS
+from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, SLOPE_INPUTS, VALUES_AT_ZERO
 
 TARGET = "target"
+TARGET_AT_ZERO = f"{TARGET}_at_zero"
+"""Training-set column of the target at the case with its slope inputs set to 0 (outputs in
+VALUES_AT_ZERO: the base term of a structured metamodel)."""
 SPLIT = "split"
 SLOPE_PREFIX = f"d{TARGET}_d"
 """Training-set columns of the target's slopes: `dtarget_d<input>` = d target / d input."""
@@ -48,12 +51,15 @@ def build_training_set(
 ) -> pd.DataFrame:
     """Inputs, target and split of one output, from the valid cases of its run, in case order;
     with the target's slopes (`slope_column`) with respect to the inputs SLOPE_INPUTS names for
-    the output, from the run's derivative columns (`d<column>_d<input>`). inputs: the network's
+    the output, from the run's derivative columns (`d<column>_d<input>`), and for the outputs
+    VALUES_AT_ZERO names the target with those inputs at 0 (TARGET_AT_ZERO, from the run's
+    `<column>_at_zero`). inputs: the network's
     inputs (default METAMODEL_INPUTS[output], the paper's; a training policy may add some)."""
     source = OUTPUT_SOURCES[output]
     inputs = list(METAMODEL_INPUTS[output] if inputs is None else inputs)
     slope_sources = {name: f"d{source.column}_d{name}" for name in SLOPE_INPUTS.get(output, ())}
-    needed = [*inputs, source.column, "valid", *slope_sources.values()]
+    at_zero = [f"{source.column}_at_zero"] if output in VALUES_AT_ZERO else []
+    needed = [*inputs, source.column, "valid", *slope_sources.values(), *at_zero]
     missing = [c for c in needed if c not in run]
     if missing:
         raise TrainingSetError(f"run {source.run} lacks columns {missing} needed for {output}")
@@ -64,6 +70,8 @@ def build_training_set(
     frame[TARGET] = cases[source.column].to_numpy(dtype=float)
     for name, column in slope_sources.items():
         frame[slope_column(name)] = cases[column].to_numpy(dtype=float)
+    for column in at_zero:
+        frame[TARGET_AT_ZERO] = cases[column].to_numpy(dtype=float)
     frame["case_id"] = cases["case_id"].to_numpy() if "case_id" in cases else np.arange(len(cases))
     frame[SPLIT] = "unused"
     frame.loc[: n_train - 1, SPLIT] = "train"
@@ -76,7 +84,7 @@ def input_names(training_set: pd.DataFrame) -> list[str]:
     return [
         c
         for c in training_set.columns
-        if c not in (TARGET, SPLIT, "case_id") and not c.startswith(SLOPE_PREFIX)
+        if c not in (TARGET, TARGET_AT_ZERO, SPLIT, "case_id") and not c.startswith(SLOPE_PREFIX)
     ]
 
 

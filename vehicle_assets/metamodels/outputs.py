@@ -43,13 +43,29 @@ empty_weight, fuel_weight) plus the mass properties the paper fixed and we estim
 ANTISYMMETRIC_INPUTS: tuple[str, ...] = ("beta_deg", "aileron_deg", "rudder_deg", "p_hat", "r_hat")
 """The lateral variables: the lateral coefficients are odd in them and zero in symmetric flight."""
 
-SLOPE_INPUTS: dict[str, tuple[str, ...]] = {c: ANTISYMMETRIC_INPUTS for c in ("CY", "Cl", "Cn")}
+LINEAR_LONGITUDINAL_INPUTS: tuple[str, ...] = ("elevator_deg", "q_hat")
+"""The longitudinal variables CL and Cm are close to linear in: the lattice's coefficients at a
+case less their value and slopes at elevator = q_hat = 0 times the two leave 0.0026 (CL) and
+0.0043 (Cm) mean absolute error on 300 paper-scale cases (elevator +-20 deg), a quarter to half
+of the value networks' validation MAE (0.011)."""
+
+SLOPES_AT_ZERO: dict[str, tuple[str, ...]] = {
+    **{c: ANTISYMMETRIC_INPUTS for c in ("CY", "Cl", "Cn")},
+    **{c: LINEAR_LONGITUDINAL_INPUTS for c in ("CL", "Cm")},
+}
 """The inputs whose slopes each output's training set holds (the lattice's, by central
-differences in the runs): the lateral coefficients' stability and control derivatives (sideslip,
-roll and yaw rate, aileron, rudder), which set the dutch roll, roll and spiral modes."""
+differences in the runs), taken at each case with those inputs set to 0: for the lateral
+coefficients the stability and control derivatives in symmetric flight (sideslip, roll and yaw
+rate, aileron, rudder: the dutch roll, roll and spiral modes), for CL and Cm their elevator and
+pitch-rate derivatives (trim elevator, pitch damping). A structured metamodel's terms."""
+SLOPE_INPUTS: dict[str, tuple[str, ...]] = dict(SLOPES_AT_ZERO)
+"""The inputs whose slopes each output's training set holds."""
 SLOPES_IN_SYMMETRIC_FLIGHT: tuple[str, ...] = ("CY", "Cl", "Cn")
 """Outputs whose slopes are taken at each case's symmetric condition (ANTISYMMETRIC_INPUTS set to
-0: the stability derivatives), not at the case itself: what a structured metamodel's terms are."""
+0: the stability derivatives), not at the case itself."""
+VALUES_AT_ZERO: tuple[str, ...] = ("CL", "Cm")
+"""Outputs whose training sets also hold their value at SLOPES_AT_ZERO's inputs set to 0: the
+base term of their structured metamodels (the lateral ones vanish there)."""
 
 OUTPUTS: tuple[str, ...] = tuple(OUTPUT_SOURCES)
 """Every metamodel output: one training set, response surface and network each."""

@@ -1,4 +1,5 @@
-"""Structured metamodels: a coefficient as a sum of networks, each times one of its inputs.
+"""Structured metamodels: a coefficient as a sum of networks, each times one of its inputs,
+plus (for the longitudinal coefficients) a base network.
 
 A lateral coefficient of the vortex lattice is odd in the antisymmetric variables (sideslip, roll
 and yaw rate, aileron, rudder): it vanishes in symmetric flight and is close to linear in them,
@@ -11,6 +12,15 @@ to C over all of Table 1 spends its accuracy on the large rudder and sideslip ef
 small slopes near neutral directional stability wrong by 10-20 % of their spread; one network per
 derivative, trained on the lattice's own derivatives at x = 0 (physics.aero, central differences
 in the runs), fits them to R >= 0.9998 (the note of issue 10 measures both).
+
+CL and Cm are close to linear in elevator and pitch rate (outputs.LINEAR_LONGITUDINAL_INPUTS),
+
+    C(s, x) = C0(s) + sum_k D_k(s) x_k,   C0 = C at x = 0,
+
+with s the other inputs (design, Mach, alpha, flap): the base term C0 is a network of s trained
+on the lattice's value at x = 0 (the runs', outputs.VALUES_AT_ZERO), each D_k on the lattice's
+slope there. Trim elevator and pitch damping then come from networks of their own rather than
+from a value network that also spends its accuracy on the large elevator effect.
 
 A `StructuredModel` answers as a `Model` does (input_names, predict, predict_torch, save), so
 the dynamic model and the registry take it unchanged. It is stored as a folder: structure.json
@@ -37,37 +47,52 @@ from vehicle_assets.metamodels.model import (
     ModelIntegrityError,
     input_matrix,
 )
-from vehicle_assets.metamodels.outputs import ANTISYMMETRIC_INPUTS
+from vehicle_assets.metamodels.outputs import SLOPES_AT_ZERO, VALUES_AT_ZERO
 
 STRUCTURE_FILE = "structure.json"
 STRUCTURE_FORMAT = "vehicle_assets.metamodels.StructuredModel"
 
-STRUCTURED_OUTPUTS: tuple[str, ...] = ("CY", "Cl", "Cn")
-"""The outputs a structured metamodel can represent (lateral: zero in symmetric flight)."""
+STRUCTURED_OUTPUTS: tuple[str, ...] = tuple(SLOPES_AT_ZERO)
+"""The outputs a structured metamodel can represent: the lateral ones (zero in symmetric flight)
+and CL, Cm (a base term plus their elevator and pitch-rate terms)."""
+BASE = "1"
+"""The multiplier of the base term (C0): the constant 1, stored as such in structure.json."""
+BASE_TARGETS: tuple[str, ...] = ("at_zero", "residual")
+"""What the base term learns: the lattice's value at x = 0 (`at_zero`), or the value less the
+slope terms at the case (`residual`: C - sum_k D_k x_k, which folds the coefficient's
+nonlinearity in x into C0 on average)."""
 
 
 def term_name(output: str, multiplier: str) -> str:
-    """The name of the term of `output` that `multiplier` multiplies: its derivative's name."""
-    return f"d{output}_d{multiplier}"
+    """The name of the term of `output` that `multiplier` multiplies: its derivative's name, or
+    `<output>_0` for the base term."""
+    return f"{output}_0" if multiplier == BASE else f"d{output}_d{multiplier}"
 
 
 def symmetric_inputs(output: str, inputs: Sequence[str] | None = None) -> list[str]:
     """The inputs of each term's network: the output's inputs (default METAMODEL_INPUTS[output])
-    less the antisymmetric ones."""
+    less its multipliers (the antisymmetric ones for a lateral output)."""
     names = METAMODEL_INPUTS[output] if inputs is None else inputs
-    return [n for n in names if n not in ANTISYMMETRIC_INPUTS]
+    return [n for n in names if n not in SLOPES_AT_ZERO[output]]
 
 
 def multipliers(output: str, inputs: Sequence[str] | None = None) -> list[str]:
-    """The antisymmetric inputs of `output` (default METAMODEL_INPUTS[output]), in their order:
-    one term each."""
+    """The inputs of `output` (default METAMODEL_INPUTS[output]) that multiply a term, in their
+    order: one term each (the antisymmetric ones for a lateral output; elevator and q_hat for
+    CL and Cm)."""
     names = METAMODEL_INPUTS[output] if inputs is None else inputs
-    return [n for n in names if n in ANTISYMMETRIC_INPUTS]
+    return [n for n in names if n in SLOPES_AT_ZERO[output]]
+
+
+def has_base(output: str) -> bool:
+    """Whether `output`'s structured metamodel has a base term (it does not vanish at x = 0)."""
+    return output in VALUES_AT_ZERO
 
 
 @dataclass
 class StructuredModel:
-    """C = sum over terms of term_model(symmetric inputs) * multiplier, with named inputs."""
+    """C = sum over terms of term_model(other inputs) * multiplier, with named inputs; a term
+    whose multiplier is BASE is added as it is (the base term C0)."""
 
     output_name: str
     input_names: list[str]
@@ -83,7 +108,9 @@ class StructuredModel:
                 "must name the same terms"
             )
         for name, model in self.terms.items():
-            unknown = [n for n in (*model.input_names, self.term_multipliers[name])]
+            unknown = [*model.input_names]
+            if self.term_multipliers[name] != BASE:
+                unknown.append(self.term_multipliers[name])
             unknown = [n for n in unknown if n not in self.input_names]
             if unknown:
                 raise ValueError(f"term {name} needs inputs {unknown} outside {self.input_names}")
@@ -92,7 +119,8 @@ class StructuredModel:
             for name, model in self.terms.items()
         }
         self._multiplier = {
-            name: self.input_names.index(m) for name, m in self.term_multipliers.items()
+            name: None if m == BASE else self.input_names.index(m)
+            for name, m in self.term_multipliers.items()
         }
 
     def __repr__(self) -> str:
@@ -106,7 +134,9 @@ class StructuredModel:
         X = self._matrix(frame)
         total = np.zeros(len(X))
         for name, model in self.terms.items():
-            total += model.network.predict(X[:, self._columns[name]]) * X[:, self._multiplier[name]]
+            term = model.network.predict(X[:, self._columns[name]])
+            column = self._multiplier[name]
+            total += term if column is None else term * X[:, column]
         return total
 
     __call__ = predict
@@ -116,12 +146,14 @@ class StructuredModel:
         total = None
         for name, model in self.terms.items():
             term = model.network.predict_torch(x[..., self._columns[name]])
-            term = term * x[..., self._multiplier[name]]
+            column = self._multiplier[name]
+            term = term if column is None else term * x[..., column]
             total = term if total is None else total + term
         return total
 
     def term_values(self, frame: pd.DataFrame | Mapping | np.ndarray) -> dict[str, np.ndarray]:
-        """Each term's network output (its derivative, n,) at the symmetric inputs of `frame`."""
+        """Each term's network output (n,: its derivative, or C0 for the base term) at the
+        inputs of `frame`."""
         X = self._matrix(frame)
         return {
             name: model.network.predict(X[:, self._columns[name]])
@@ -221,17 +253,45 @@ def assemble(
     )
 
 
-def structured_training_set(training_set: pd.DataFrame, multiplier: str) -> pd.DataFrame:
-    """The training set of one term: the symmetric inputs, the term's derivative as target (the
-    training set's slope column `dtarget_d<multiplier>`, at the symmetric condition), the split."""
-    from vehicle_assets.metamodels.datasets import SPLIT, TARGET, input_names, slope_column
+def structured_training_set(
+    training_set: pd.DataFrame, multiplier: str, output: str, base_target: str = "at_zero"
+) -> pd.DataFrame:
+    """The training set of one term of `output`: the inputs less its multipliers, the term's
+    target, the split. A derivative term's target is the training set's slope column
+    `dtarget_d<multiplier>` (at x = 0); the base term's (multiplier BASE) is the value at x = 0
+    (TARGET_AT_ZERO) for base_target 'at_zero', or the value less the slope terms at the case
+    for 'residual' (BASE_TARGETS)."""
+    from vehicle_assets.metamodels.datasets import (
+        SPLIT,
+        TARGET,
+        TARGET_AT_ZERO,
+        input_names,
+        slope_column,
+    )
 
-    inputs = [n for n in input_names(training_set) if n not in ANTISYMMETRIC_INPUTS]
-    column = slope_column(multiplier)
-    if column not in training_set:
-        raise ValueError(f"the training set has no slope column {column!r} for term {multiplier}")
+    full = input_names(training_set)
+    inputs = symmetric_inputs(output, full)
+    if multiplier == BASE:
+        if base_target not in BASE_TARGETS:
+            raise ValueError(f"base_target {base_target!r} is not one of {BASE_TARGETS}")
+        if base_target == "at_zero":
+            if TARGET_AT_ZERO not in training_set:
+                raise ValueError(f"the training set of {output} has no {TARGET_AT_ZERO!r} column")
+            target = training_set[TARGET_AT_ZERO].to_numpy(float)
+        else:
+            target = training_set[TARGET].to_numpy(float).copy()
+            for m in multipliers(output, full):
+                column = structured_training_set(training_set, m, output)[TARGET].to_numpy()
+                target -= column * training_set[m].to_numpy(float)
+    else:
+        column = slope_column(multiplier)
+        if column not in training_set:
+            raise ValueError(
+                f"the training set has no slope column {column!r} for term {multiplier}"
+            )
+        target = training_set[column].to_numpy(float)
     frame = training_set[inputs].copy()
-    frame[TARGET] = training_set[column].to_numpy(float)
+    frame[TARGET] = target
     for extra in ("case_id", SPLIT):
         if extra in training_set:
             frame[extra] = training_set[extra].to_numpy()
@@ -256,11 +316,13 @@ def structured_search(
     *,
     seed: Callable[[str], int],
     progress: Callable[[str, dict], None] | None = None,
+    base_target: str = "at_zero",
     **search: Any,
 ) -> StructuredSearchResult:
     """An Nh search (metamodels.nh_search, with `search`'s grid, counts, trainer and epochs) for
-    every term of `output` on its derivative targets, the terms' networks assembled into the
-    output's StructuredModel; seed(term name) gives each term's search seed."""
+    every term of `output` on its targets (the base term first where `output` has one, on
+    `base_target`'s values), the terms' networks assembled into the output's StructuredModel;
+    seed(term name) gives each term's search seed."""
     import time
 
     from vehicle_assets.metamodels.datasets import arrays, input_names
@@ -269,9 +331,9 @@ def structured_search(
     start = time.perf_counter()
     full_inputs = input_names(training_set)
     results, names = {}, {}
-    for multiplier in multipliers(output, full_inputs):
+    for multiplier in [*([BASE] if has_base(output) else []), *multipliers(output, full_inputs)]:
         name = term_name(output, multiplier)
-        frame = structured_training_set(training_set, multiplier)
+        frame = structured_training_set(training_set, multiplier, output, base_target)
         X, y, inputs = arrays(frame, "train")
         X_val, y_val, _ = arrays(frame, "validation")
         results[multiplier] = nh_search(

@@ -116,7 +116,7 @@ PAPER_TRAINING_POLICY = TrainingPolicy()
 
 DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     name="dynamic",
-    structured_outputs=("CY", "Cl", "Cn"),
+    structured_outputs=("CY", "Cl", "Cn", "CL", "Cm"),
     structured_search=SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3),
     extra_case_variables={"lateral_aero": ("vtail_position",)},
 )

@@ -813,6 +813,12 @@ def derivative_column(coefficient: str, condition: str) -> str:
     return f"d{coefficient}_d{condition}"
 
 
+def value_at_zero_column(coefficient: str) -> str:
+    """The column name of a coefficient at its row's conditions with the `zero_at` ones set to 0,
+    e.g. 'Cm_at_zero' (elevator and pitch rate at 0: a structured metamodel's base term)."""
+    return f"{coefficient}_at_zero"
+
+
 def evaluate_with_derivatives_batch(
     designs: pd.DataFrame,
     conditions: pd.DataFrame,
@@ -820,11 +826,14 @@ def evaluate_with_derivatives_batch(
     coefficients: Sequence[str] = COEFFICIENTS,
     mesh: Mapping[str, tuple[int, int]] | None = None,
     zero_at: Sequence[str] = (),
+    values_at_zero: bool = False,
 ) -> pd.DataFrame:
     """evaluate_batch's columns plus the coefficients' derivatives with respect to the conditions
     `wrt` (columns `derivative_column(c, x)`, per the condition's unit), by central differences
     of DERIVATIVE_STEPS, taken at each row's conditions with the conditions `zero_at` set to 0
-    (e.g. the antisymmetric ones: the stability derivatives in symmetric flight).
+    (e.g. the antisymmetric ones: the stability derivatives in symmetric flight). With
+    values_at_zero, the coefficients at that point are columns too (`value_at_zero_column`): one more case per
+    row, solved on the base case's lattice matrix.
 
     Every perturbed case is solved in the same call as its base case, so that all but the Mach
     steps reuse the base case's lattice matrix (one per design and Mach): at paper scale the
@@ -851,6 +860,8 @@ def evaluate_with_derivatives_batch(
             value = pd.to_numeric(shifted[name], errors="coerce") if name in shifted else 0.0
             shifted[name] = value + sign * DERIVATIVE_STEPS[name]
             stacked_c.append(shifted)
+    if values_at_zero:
+        stacked_c.append(about)
     stacked_d = pd.concat([designs.reset_index(drop=True)] * len(stacked_c), ignore_index=True)
     every = _evaluate_frame(
         stacked_d, pd.concat(stacked_c, ignore_index=True), mesh, check_ranges=False
@@ -877,6 +888,15 @@ def evaluate_with_derivatives_batch(
                 2.0 * DERIVATIVE_STEPS[name]
             )
             result[derivative_column(c, name)] = slope
+    if values_at_zero:
+        at_zero = every.iloc[len(stacked_c) * n - n :]
+        solved = at_zero["valid"].to_numpy(bool)
+        reasons = np.where(
+            valid & ~solved, "the lattice did not solve with the zero_at conditions at 0", reasons
+        )
+        valid &= solved
+        for c in coefficients:
+            result[value_at_zero_column(c)] = at_zero[c].to_numpy(float)
     result["valid"] = valid
     result["reason"] = reasons.astype(str)
     return result

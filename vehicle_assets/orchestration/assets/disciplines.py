@@ -5,10 +5,10 @@ from dagster import AssetExecutionContext, MetadataValue, asset
 
 from vehicle_assets import design_space
 from vehicle_assets.metamodels.outputs import (
-    ANTISYMMETRIC_INPUTS,
     OUTPUT_SOURCES,
     SLOPE_INPUTS,
-    SLOPES_IN_SYMMETRIC_FLIGHT,
+    SLOPES_AT_ZERO,
+    VALUES_AT_ZERO,
 )
 from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.plots import markdown_image, scatter_figure
@@ -31,24 +31,26 @@ def _record(
 
 def _aero_evaluator(kind: str):
     """The lattice over a chunk of `kind`'s cases, with the slopes its outputs train on
-    (metamodels.outputs.SLOPE_INPUTS) of the coefficients taken from this run."""
+    (metamodels.outputs.SLOPE_INPUTS, at SLOPES_AT_ZERO's point) of the coefficients taken from
+    this run, and their values at that point where VALUES_AT_ZERO names them."""
     operating = [
         n for n in design_space.CASE_VARIABLES[kind] if n in design_space.OPERATING_VARIABLES
     ]
     run = f"{kind}_runs"
     outputs = [o for o, source in OUTPUT_SOURCES.items() if source.run == run]
     wrt = list(dict.fromkeys(x for o in outputs for x in SLOPE_INPUTS.get(o, ())))
-    symmetric = [o for o in outputs if o in SLOPES_IN_SYMMETRIC_FLIGHT]
-    zero_at = ANTISYMMETRIC_INPUTS if symmetric else ()
-    if symmetric and len(symmetric) != len(outputs):
-        raise ValueError(f"{run} mixes slopes in symmetric flight ({symmetric}) and at the case")
+    origins = {SLOPES_AT_ZERO.get(o, ()) for o in outputs if SLOPE_INPUTS.get(o)}
+    if len(origins) > 1:
+        raise ValueError(f"{run}'s outputs {outputs} take their slopes at different points")
+    zero_at = next(iter(origins), ())
+    at_zero = any(o in VALUES_AT_ZERO for o in outputs)
 
     def evaluate(chunk: pd.DataFrame) -> pd.DataFrame:
         designs, conditions = design_and_condition(chunk, operating)
         if not wrt:
             return aero.evaluate_batch(designs, conditions)
         return aero.evaluate_with_derivatives_batch(
-            designs, conditions, wrt, outputs, zero_at=zero_at
+            designs, conditions, wrt, outputs, zero_at=zero_at, values_at_zero=at_zero
         )
 
     return evaluate

@@ -58,8 +58,14 @@ differences in the runs), taken at each case with those inputs set to 0: for the
 coefficients the stability and control derivatives in symmetric flight (sideslip, roll and yaw
 rate, aileron, rudder: the dutch roll, roll and spiral modes), for CL and Cm their elevator and
 pitch-rate derivatives (trim elevator, pitch damping). A structured metamodel's terms."""
-SLOPE_INPUTS: dict[str, tuple[str, ...]] = dict(SLOPES_AT_ZERO)
-"""The inputs whose slopes each output's training set holds."""
+BASE_SLOPE_INPUTS: dict[str, tuple[str, ...]] = {c: ("alpha_deg", "mach") for c in ("CL", "Cm")}
+"""The inputs whose slopes at SLOPES_AT_ZERO's point CL's and Cm's training sets also hold: the
+base term's own slopes (lift-curve slope, pitch stiffness, and the Mach effects the phugoid
+depends on), its Sobolev targets where a training policy weights them."""
+SLOPE_INPUTS: dict[str, tuple[str, ...]] = {
+    o: (*names, *BASE_SLOPE_INPUTS.get(o, ())) for o, names in SLOPES_AT_ZERO.items()
+}
+"""The inputs whose slopes each output's training set holds (all at SLOPES_AT_ZERO's point)."""
 SLOPES_IN_SYMMETRIC_FLIGHT: tuple[str, ...] = ("CY", "Cl", "Cn")
 """Outputs whose slopes are taken at each case's symmetric condition (ANTISYMMETRIC_INPUTS set to
 0: the stability derivatives), not at the case itself."""

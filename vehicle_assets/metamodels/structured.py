@@ -317,16 +317,21 @@ def structured_search(
     seed: Callable[[str], int],
     progress: Callable[[str, dict], None] | None = None,
     base_target: str = "at_zero",
+    base_slope_weight: float = 0.0,
     **search: Any,
 ) -> StructuredSearchResult:
     """An Nh search (metamodels.nh_search, with `search`'s grid, counts, trainer and epochs) for
     every term of `output` on its targets (the base term first where `output` has one, on
-    `base_target`'s values), the terms' networks assembled into the output's StructuredModel;
+    `base_target`'s values; with base_slope_weight > 0 also on the training set's slopes of the
+    base term's inputs (outputs.BASE_SLOPE_INPUTS, a derivative-augmented loss of that weight,
+    trainers.SlopeTargets)), the terms' networks assembled into the output's StructuredModel;
     seed(term name) gives each term's search seed."""
     import time
 
-    from vehicle_assets.metamodels.datasets import arrays, input_names
+    from vehicle_assets.metamodels.datasets import SPLIT, arrays, input_names, slope_column
     from vehicle_assets.metamodels.nh_search import nh_search
+    from vehicle_assets.metamodels.outputs import BASE_SLOPE_INPUTS
+    from vehicle_assets.metamodels.trainers import SlopeTargets
 
     start = time.perf_counter()
     full_inputs = input_names(training_set)
@@ -336,6 +341,20 @@ def structured_search(
         frame = structured_training_set(training_set, multiplier, output, base_target)
         X, y, inputs = arrays(frame, "train")
         X_val, y_val, _ = arrays(frame, "validation")
+        slopes = {}
+        if multiplier == BASE and base_slope_weight > 0:
+            wrt = [n for n in BASE_SLOPE_INPUTS.get(output, ()) if n in inputs]
+            columns = [slope_column(n) for n in wrt]
+            part = {
+                s: training_set[training_set[SPLIT] == s][columns].to_numpy(float)
+                for s in ("train", "validation")
+            }
+            slopes = {
+                "slopes": SlopeTargets(
+                    tuple(inputs.index(n) for n in wrt), part["train"], base_slope_weight
+                ),
+                "slopes_val": part["validation"],
+            }
         results[multiplier] = nh_search(
             X,
             y,
@@ -347,6 +366,7 @@ def structured_search(
             progress=(lambda stage, info, n=name: progress(stage, {"term": n, **info}))
             if progress
             else None,
+            **slopes,
             **search,
         )
         names[multiplier] = inputs

@@ -47,9 +47,10 @@ class TrainingPolicy:
 
     structured_outputs: outputs trained as structured metamodels (one network per derivative
     term, metamodels.structured), each term by `structured_algorithm` with `structured_search`
-    (None: the scale profile's search); slope_weight_by_output: outputs whose value networks
-    learn their slopes too (derivative-augmented loss, trainers.SlopeTargets), with the slopes'
-    weight in the loss.
+    (None: the scale profile's search), the base term of CL and Cm on its alpha and Mach slopes
+    too where `structured_base_slope_weight` > 0 (their weight in its loss);
+    slope_weight_by_output: outputs whose value networks learn their slopes too
+    (derivative-augmented loss, trainers.SlopeTargets), with the slopes' weight in the loss.
     """
 
     name: str = "paper"
@@ -61,6 +62,7 @@ class TrainingPolicy:
     structured_outputs: tuple[str, ...] = ()
     structured_algorithm: str = "lm"
     structured_search: SearchBudget | None = None
+    structured_base_slope_weight: float = 0.0
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
     extra_case_variables: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
 

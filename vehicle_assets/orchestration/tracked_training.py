@@ -390,7 +390,13 @@ def _search(
     }
     if policy.structured(output):
         fit = structured_search(
-            output, training_set, seed=policy.seed, progress=progress, **grid, **common
+            output,
+            training_set,
+            seed=policy.seed,
+            progress=progress,
+            base_slope_weight=policy.structured_base_slope_weight,
+            **grid,
+            **common,
         )
         searches = {structured_term_name(output, m): r for m, r in fit.terms.items()}
         first = next(iter(searches))

@@ -832,8 +832,8 @@ def evaluate_with_derivatives_batch(
     `wrt` (columns `derivative_column(c, x)`, per the condition's unit), by central differences
     of DERIVATIVE_STEPS, taken at each row's conditions with the conditions `zero_at` set to 0
     (e.g. the antisymmetric ones: the stability derivatives in symmetric flight). With
-    values_at_zero, the coefficients at that point are columns too (`value_at_zero_column`): one more case per
-    row, solved on the base case's lattice matrix.
+    values_at_zero, the coefficients at that point are columns too (`value_at_zero_column`): one
+    more case per row, solved on the base case's lattice matrix.
 
     Every perturbed case is solved in the same call as its base case, so that all but the Mach
     steps reuse the base case's lattice matrix (one per design and Mach): at paper scale the

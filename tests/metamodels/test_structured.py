@@ -223,3 +223,31 @@ def test_a_lateral_model_saved_before_base_terms_still_loads():
     model = load_any(folder)
     assert isinstance(model, StructuredModel) and BASE not in model.term_multipliers.values()
     np.testing.assert_allclose(model.predict(saved["X"]), saved["y"], rtol=0, atol=1e-15)
+
+
+def test_base_term_takes_its_own_grid_and_its_slopes():
+    """base_search widens the base term's Nh grid alone (the terms keep theirs), and
+    base_slope_weight trains it on the alpha and Mach slopes too (its networks record the
+    weight); a term network's does not."""
+    frame = _longitudinal_set(120, seed=25)
+    alpha, mach = frame["alpha_deg"].to_numpy(), frame["mach"].to_numpy()
+    frame[slope_column("alpha_deg")] = np.radians(5.0) * (1.0 + 0.3 * mach) * np.ones_like(alpha)
+    frame[slope_column("mach")] = 1.5 * np.radians(alpha)
+    fit = structured_search(
+        "CL",
+        frame,
+        seed=lambda name: 5,
+        nh_start=2,
+        nh_step=2,
+        nh_max=2,
+        repeats=1,
+        retrains=1,
+        epochs=5,
+        algorithm="lm",
+        base_slope_weight=0.1,
+        base_search={"nh_max": 4, "nh_step": 2},
+    )
+    searched = {m: sorted(set(r.records["hidden"])) for m, r in fit.terms.items()}
+    assert searched == {BASE: [2, 4], "elevator_deg": [2], "q_hat": [2]}
+    assert fit.terms[BASE].best.info["slope_weight"] == 0.1
+    assert "slope_weight" not in fit.terms["q_hat"].best.info

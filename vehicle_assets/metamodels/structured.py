@@ -318,13 +318,15 @@ def structured_search(
     progress: Callable[[str, dict], None] | None = None,
     base_target: str = "at_zero",
     base_slope_weight: float = 0.0,
+    base_search: Mapping[str, Any] | None = None,
     **search: Any,
 ) -> StructuredSearchResult:
     """An Nh search (metamodels.nh_search, with `search`'s grid, counts, trainer and epochs) for
     every term of `output` on its targets (the base term first where `output` has one, on
     `base_target`'s values; with base_slope_weight > 0 also on the training set's slopes of the
     base term's inputs (outputs.BASE_SLOPE_INPUTS, a derivative-augmented loss of that weight,
-    trainers.SlopeTargets)), the terms' networks assembled into the output's StructuredModel;
+    trainers.SlopeTargets); base_search: entries of `search` the base term overrides, e.g. a
+    wider Nh grid), the terms' networks assembled into the output's StructuredModel;
     seed(term name) gives each term's search seed."""
     import time
 
@@ -367,7 +369,7 @@ def structured_search(
             if progress
             else None,
             **slopes,
-            **search,
+            **(search | dict(base_search or {}) if multiplier == BASE else search),
         )
         names[multiplier] = inputs
 

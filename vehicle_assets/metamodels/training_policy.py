@@ -48,7 +48,8 @@ class TrainingPolicy:
     structured_outputs: outputs trained as structured metamodels (one network per derivative
     term, metamodels.structured), each term by `structured_algorithm` with `structured_search`
     (None: the scale profile's search), the base term of CL and Cm on its alpha and Mach slopes
-    too where `structured_base_slope_weight` > 0 (their weight in its loss);
+    too where `structured_base_slope_weight` > 0 (their weight in its loss), over
+    `structured_base_search`'s grid (None: the terms' search);
     slope_weight_by_output: outputs whose value networks learn their slopes too
     (derivative-augmented loss, trainers.SlopeTargets), with the slopes' weight in the loss.
     """
@@ -63,6 +64,7 @@ class TrainingPolicy:
     structured_algorithm: str = "lm"
     structured_search: SearchBudget | None = None
     structured_base_slope_weight: float = 0.0
+    structured_base_search: SearchBudget | None = None
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
     extra_case_variables: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
 
@@ -120,6 +122,7 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     name="dynamic",
     structured_outputs=("CY", "Cl", "Cn", "CL", "Cm"),
     structured_search=SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3),
+    structured_base_search=SearchBudget(nh_start=8, nh_step=8, nh_max=40, repeats=1, retrains=3),
     extra_case_variables={"lateral_aero": ("vtail_position",)},
 )
 """The default: the lateral coefficients as structured metamodels of their stability and control

@@ -34,7 +34,11 @@ from vehicle_assets.metamodels.nh_search import NhSearchResult, nh_search
 from vehicle_assets.metamodels.structured import structured_search
 from vehicle_assets.metamodels.structured import term_name as structured_term_name
 from vehicle_assets.metamodels.trainers import SlopeTargets
-from vehicle_assets.metamodels.training_policy import PAPER_TRAINING_POLICY, TrainingPolicy
+from vehicle_assets.metamodels.training_policy import (
+    PAPER_TRAINING_POLICY,
+    SearchBudget,
+    TrainingPolicy,
+)
 from vehicle_assets.orchestration.concurrency import acquire_record_lock, release_record_lock
 from vehicle_assets.orchestration.plots import markdown_image, new_figure, png_bytes
 from vehicle_assets.orchestration.registry import (
@@ -359,6 +363,15 @@ def train_and_track(
         raise
 
 
+def _grid(budget: SearchBudget | ScaleProfile | None) -> dict[str, int] | None:
+    """An Nh search's grid and counts (a SearchBudget's or a ScaleProfile's) as nh_search takes
+    them; None for no budget."""
+    if budget is None:
+        return None
+    names = ("nh_start", "nh_step", "nh_max", "repeats", "retrains")
+    return {name: getattr(budget, name) for name in names}
+
+
 def _search(
     output: str,
     training_set: pd.DataFrame,
@@ -381,13 +394,7 @@ def _search(
         "num_threads": torch.get_num_threads(),
     }
     budget = (policy.structured_search if policy.structured(output) else None) or scale
-    grid = {
-        "nh_start": budget.nh_start,
-        "nh_step": budget.nh_step,
-        "nh_max": budget.nh_max,
-        "repeats": budget.repeats,
-        "retrains": budget.retrains,
-    }
+    grid = _grid(budget)
     if policy.structured(output):
         fit = structured_search(
             output,
@@ -395,6 +402,7 @@ def _search(
             seed=policy.seed,
             progress=progress,
             base_slope_weight=policy.structured_base_slope_weight,
+            base_search=_grid(policy.structured_base_search),
             **grid,
             **common,
         )

@@ -108,5 +108,6 @@ def test_network_weights_are_identical(second_home, smoke_home, output):
     first = json.loads((smoke_home / "data" / f"network_{output}.json").read_text())
     second = json.loads((second_home / "data" / f"network_{output}.json").read_text())
     weights = _weights(smoke_home, first["run_id"])
-    assert "model/weights.npz" in weights and len(weights) >= 2 * (1 + 2)  # champion + 2 retrains
+    champion = [k for k in weights if k.startswith("model/") and k.endswith("weights.npz")]
+    assert champion and len(weights) >= 2 * (1 + 2)  # champion (each term's, if structured) + 2
     assert weights == _weights(second_home, second["run_id"])

@@ -1,4 +1,4 @@
-"""Fuzz of design_space.validate (1,000 cases) and design_space.sample (600)."""
+"""Fuzz of design_space.validate (1,000 cases) and design_space.sample (1,000)."""
 
 from __future__ import annotations
 
@@ -88,7 +88,7 @@ def _bounds_good(names, bounds) -> bool:
     return True
 
 
-@fuzz(600)
+@fuzz(1000)
 @given(sample_arguments())
 def test_sample_draws_in_range_frames_or_names_the_bad_argument(arguments):
     n, names, method, seed, bounds = (

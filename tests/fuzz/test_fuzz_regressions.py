@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -76,3 +77,163 @@ def test_a_mesh_with_fewer_spanwise_panels_than_control_intervals_is_refused_by_
         )
         > 0.05
     )
+
+
+# --- the core's entry points (tests/fuzz/test_core_fuzz.py) ---------------------------------
+
+TINY_X = np.linspace(-1.0, 1.0, 40).reshape(20, 2)
+TINY_Y = TINY_X[:, 0] + TINY_X[:, 1] ** 2
+
+
+@pytest.mark.parametrize(
+    ("arguments", "named"),
+    [
+        ({"hidden": "abc"}, "hidden = 'abc' must be an integer >= 1"),  # was int('abc')
+        ({"hidden": 2.5}, "hidden = 2.5 must be"),  # was trained silently at Nh 2
+        ({"hidden": 0}, "hidden = 0 must be"),  # was a torch shape error
+        ({"epochs": "3"}, "epochs = '3' must be an integer"),  # was a TypeError in the trainer
+        ({"seed": -1}, "seed = -1 must be an integer >= 0"),  # was torch's "seed must be >= 0"
+        ({"algorithm": ["scg"]}, "algorithm = \\['scg'\\] must be one of"),
+    ],
+)
+def test_fit_network_names_a_bad_option(arguments, named):
+    from vehicle_assets.metamodels import TrainingDataError, fit_network
+
+    with pytest.raises(TrainingDataError, match=named):
+        fit_network(TINY_X, TINY_Y, **{"hidden": 2, "epochs": 2, **arguments})
+
+
+@pytest.mark.parametrize(
+    ("X", "named"),
+    [
+        (np.array([[1.0, "abc"]] * 20, dtype=object), r"X\[0, 1\] = 'abc' is not a number"),
+        (None, "X = None is not an array of numbers"),  # was a NaN row count of a 0-d array
+        (np.empty((0, 2)), "no training cases"),  # was numpy's zero-size reduction error
+        (TINY_X * 1e300, "beyond \\+-1e\\+100"),  # was trained to an infinite error, no word
+    ],
+)
+def test_fit_network_names_bad_training_inputs(X, named):
+    from vehicle_assets.metamodels import TrainingDataError, fit_network
+
+    y = TINY_Y if X is None or len(X) else np.empty(0)
+    with pytest.raises(TrainingDataError, match=named):
+        fit_network(X, y, hidden=2, epochs=2)
+
+
+def test_fit_network_checks_its_validation_set():  # a NaN validation row gave NaN metrics
+    from vehicle_assets.metamodels import TrainingDataError, fit_network
+
+    X_val = TINY_X[:4].copy()
+    X_val[1, 0] = np.nan
+    with pytest.raises(TrainingDataError, match=r"1 validation rows have NaN.*rows \[1\]"):
+        fit_network(TINY_X, TINY_Y, hidden=2, epochs=2, X_val=X_val, y_val=TINY_Y[:4])
+
+
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        ({"nh_start": "1"}, "nh_start = '1' must be an integer"),  # was '<' str and int
+        ({"repeats": None}, "repeats = None must be"),  # was '<' NoneType and int
+        ({"epochs": 1.5}, "epochs = 1.5 must be"),
+    ],
+)
+def test_nh_search_names_a_bad_option(options, named):
+    from vehicle_assets.metamodels import TrainingDataError, nh_search
+
+    with pytest.raises(TrainingDataError, match=named):
+        nh_search(TINY_X, TINY_Y, TINY_X[:5], TINY_Y[:5], **{"nh_max": 2, **options})
+
+
+def _derivative_vehicle():
+    from tests.fuzz.test_core_fuzz import VEHICLE
+
+    return VEHICLE
+
+
+@pytest.mark.parametrize(
+    ("condition", "error", "named"),
+    [
+        ({"speed_fps": "abc"}, ValueError, "speed_fps = 'abc' is not a number"),  # numpy's
+        ({"speed_fps": "500"}, ValueError, "speed_fps = '500' is not a number"),  # accepted
+        ({"altitude_ft": None}, ValueError, "altitude_ft = None is not a number"),  # nan'd
+        (
+            {"gamma_rad": float("nan")},
+            "TrimError",
+            "gamma_rad = nan must be finite",
+        ),  # residual nan
+        ({"bank_rad": 2.0}, "TrimError", r"bank_rad = 2.0 must be finite and inside"),  # CL_max
+        ({"speed_fps": [500.0, 600.0]}, ValueError, "trim takes one number"),  # "holds 2"
+    ],
+)
+def test_trim_names_a_bad_condition(condition, error, named):
+    from vehicle_assets.dynamics import TrimError, trim
+
+    error = TrimError if error == "TrimError" else error
+    arguments = {"speed_fps": 500.0, "altitude_ft": 10_000.0, "gamma_rad": 0.0, **condition}
+    with pytest.raises(error, match=named):
+        trim(_derivative_vehicle(), **arguments)
+
+
+def test_linearize_names_a_point_without_airspeed_or_state():
+    from vehicle_assets.dynamics import linearize, trim
+
+    vehicle = _derivative_vehicle()
+    point = trim(vehicle, speed_fps=500.0, altitude_ft=10_000.0)
+    with pytest.raises(ValueError, match="point = None is not a trim point"):  # AttributeError
+        linearize(vehicle, None)
+    point.state = point.state.copy()
+    point.state[:3] = 0.0  # was an A full of NaN, returned as a linearisation
+    with pytest.raises(ValueError, match="point.state has airspeed 0.0"):
+        linearize(vehicle, point)
+
+
+def test_modes_names_a_non_finite_linearisation_and_the_batch_flags_it():
+    """modes raised numpy's LinAlgError ("Array must not contain infs or NaNs"); the batch now
+    gives NaN metrics for that case and the others' modes unchanged."""
+    from vehicle_assets.dynamics import linearize, modes, modes_batch, trim
+    from vehicle_assets.dynamics.linearize import LinearizationBatch
+
+    vehicle = _derivative_vehicle()
+    lin = linearize(vehicle, trim(vehicle, speed_fps=500.0, altitude_ft=10_000.0))
+    bad_A = lin.A.copy()
+    bad_A[4, 4] = np.nan
+    bad = LinearizationBatch(bad_A[None], lin.B[None], lin.state[None], lin.controls[None])
+    with pytest.raises(ValueError, match="lin.A is not finite"):
+        modes(bad[0])
+    both = LinearizationBatch(
+        np.stack([bad_A, lin.A]),
+        np.stack([lin.B] * 2),
+        np.stack([lin.state] * 2),
+        np.stack([lin.controls] * 2),
+    )
+    found = modes_batch(both)
+    assert np.isnan(found["short_period"]["wn"][0])
+    assert found["short_period"]["wn"][1] == pytest.approx(
+        modes(lin)["short_period"]["wn"], rel=1e-12
+    )
+
+
+@pytest.mark.parametrize(
+    ("arguments", "named"),
+    [
+        ({"order": "abc"}, "order must be an integer >= 1, got 'abc'"),  # int('abc')
+        ({"order": True}, "order must be an integer >= 1, got True"),  # was order 1
+        ({"rule": ["sobol"]}, r"rule must be one of .*got \['sobol'\]"),  # unhashable list
+        ({"oversampling": "abc"}, "oversampling must be a number >= 1"),  # '<' str and float
+        ({"seed": -1}, "seed must be an integer >= 0, got -1"),  # scipy's
+        ({"max_excluded_fraction": float("nan")}, "max_excluded_fraction must be a number"),
+        ({"model": "abc"}, "model = 'abc' is not callable"),  # 'str' object is not callable
+        ({"model": lambda x: np.full(len(x), "abc")}, "model output of dtype <U3"),  # numpy's
+        ({"model": lambda x: x[:, 2]}, "model failed on inputs of shape .*2 variables"),
+    ],
+)
+def test_propagate_names_a_bad_argument(arguments, named):
+    import chaospy
+
+    from vehicle_assets.uncertainty import propagate
+    from vehicle_assets.uncertainty.propagation import UncertaintyInputError
+
+    arguments = {"model": lambda x: x[:, 0] + x[:, 1], "order": 1, "mc_samples": 0, **arguments}
+    distribution = chaospy.J(chaospy.Uniform(0.0, 1.0), chaospy.Uniform(0.0, 1.0))
+    with pytest.raises(UncertaintyInputError, match=named):
+        propagate(arguments.pop("model"), distribution, **arguments)

@@ -210,7 +210,7 @@ def bad_designs(draw):
     return design, touched
 
 
-@fuzz(990)
+@fuzz(995)
 @given(bad_designs())
 def test_sizing_size_names_the_bad_variable(case):
     design, touched = case

@@ -22,6 +22,7 @@ from vehicle_assets.dynamics.eom import (
     StateAirData,
     state_derivative_torch,
 )
+from vehicle_assets.dynamics.inputs import rows_of
 from vehicle_assets.dynamics.stacking import repeat_vehicle
 
 
@@ -122,8 +123,12 @@ def linearize_batch(
     """
     if method not in ("autograd", "central"):
         raise ValueError(f"method = {method!r}; allowed 'autograd' or 'central'")
-    x = torch.as_tensor(np.atleast_2d(points.state), dtype=DTYPE)
-    u = torch.as_tensor(np.atleast_2d(points.controls), dtype=DTYPE)
+    if not (hasattr(points, "state") and hasattr(points, "controls")):
+        raise ValueError(
+            f"point = {points!r} is not a trim point (it needs .state (12,) and .controls (4,))"
+        )
+    x = torch.as_tensor(rows_of("point.state", points.state, len(STATE_NAMES)), dtype=DTYPE)
+    u = torch.as_tensor(rows_of("point.controls", points.controls, len(INPUT_NAMES)), dtype=DTYPE)
     if method == "autograd":
         for model in (vehicle.aero, vehicle.propulsion):
             if not getattr(model, "accepts_torch", True):
@@ -142,4 +147,19 @@ def linearize(
 ) -> Linearization:
     """A (12, 12) and B (12, 4) at one trim point (a TrimPoint, or .state and .controls)."""
     batch = linearize_batch(vehicle, point, method, relative_step)
+    if len(batch) != 1:
+        raise ValueError(f"point holds {len(batch)} cases; linearize is for one (linearize_batch)")
+    for name, values in (("point.state", batch.state), ("point.controls", batch.controls)):
+        if not np.isfinite(values).all():
+            raise ValueError(f"{name} = {values[0].tolist()} is not finite")
+    if not batch.speed_fps[0] > 0.0:
+        raise ValueError(
+            f"point.state has airspeed {float(batch.speed_fps[0])!r} (u, v, w = "
+            f"{batch.state[0, :3].tolist()}): the equations of motion need speed_fps > 0"
+        )
+    if not (np.isfinite(batch.A).all() and np.isfinite(batch.B).all()):
+        raise ValueError(
+            f"the linearisation at point.state = {batch.state[0].tolist()} is not finite: the "
+            "model gave no finite derivative there"
+        )
     return batch[0]

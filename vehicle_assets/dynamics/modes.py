@@ -60,10 +60,17 @@ def time_constant(rate: Any) -> np.ndarray:
 
 
 def _as_batch(lin: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if not (hasattr(lin, "A") and hasattr(lin, "state")):
+        raise ValueError(f"lin = {lin!r} is not a linearisation (it needs .A and .state)")
     a = np.asarray(lin.A, float)
     state = np.asarray(lin.state, float)
     if a.ndim == 2:
         a, state = a[None], state[None]
+    if a.ndim != 3 or a.shape[1:] != (12, 12) or state.shape != (a.shape[0], 12):
+        raise ValueError(
+            f"lin.A of shape {np.shape(lin.A)} and lin.state of shape {np.shape(lin.state)}: "
+            "(12, 12) and (12,), or (n, 12, 12) and (n, 12), are needed"
+        )
     speed = np.linalg.norm(state[:, :3], axis=1)
     alpha = np.arctan2(state[:, 2], state[:, 0])
     return a, speed, alpha
@@ -130,6 +137,10 @@ def modes_batch(lin: Any) -> dict[str, dict[str, np.ndarray]]:
     a_full, speed, alpha = _as_batch(lin)
     idx = np.array(_MODE_STATES)
     a = a_full[:, idx][:, :, idx]
+    usable = np.isfinite(a).all(axis=(1, 2)) & np.isfinite(speed) & (speed > 0)
+    if not usable.all():  # a case without a finite linearisation: its metrics are NaN
+        a = np.where(usable[:, None, None], a, np.diag(-np.arange(1.0, 9.0)))
+        speed = np.where(usable, speed, 1.0)
     values, vectors = np.linalg.eig(a)
     scale = np.maximum(np.abs(values), 1e-3)
     comp = vectors.copy()
@@ -174,17 +185,34 @@ def modes_batch(lin: Any) -> dict[str, dict[str, np.ndarray]]:
     sp_m["cap_1_per_g_s2"] = np.where(
         n_alpha > 0, sp_m["wn"] ** 2 / np.where(n_alpha > 0, n_alpha, 1.0), np.nan
     )
-    return {
+    found = {
         "short_period": sp_m,
         "phugoid": ph_m,
         "dutch_roll": dr_m,
         "roll": roll,
         "spiral": spiral,
     }
+    if not usable.all():
+        for metrics in found.values():
+            for value in metrics.values():
+                if value.dtype.kind in "fc":
+                    value[~usable] = np.nan
+    return found
 
 
 def modes(lin: Any) -> dict[str, dict[str, Any]]:
     """Modes of one linearisation: mode -> metric -> value (complex eigenvalues, floats)."""
+    a, speed, _ = _as_batch(lin)
+    if not np.isfinite(np.asarray(lin.state, float)).all():
+        raise ValueError(f"lin.state = {np.asarray(lin.state).tolist()} is not finite")
+    if a.shape[0] != 1:
+        raise ValueError(f"lin holds {a.shape[0]} linearisations; modes is for one (modes_batch)")
+    if not np.isfinite(a).all():
+        raise ValueError(f"lin.A is not finite ({int((~np.isfinite(a)).sum())} NaN or inf terms)")
+    if not (np.isfinite(speed[0]) and speed[0] > 0):
+        raise ValueError(
+            f"lin.state has airspeed {float(speed[0])!r}: the modes need speed_fps > 0"
+        )
     batch = modes_batch(lin)
     out: dict[str, dict[str, Any]] = {}
     for mode, metrics in batch.items():

@@ -34,6 +34,7 @@ from vehicle_assets.dynamics.eom import (
     evaluate,
     inertia_tensor,
 )
+from vehicle_assets.dynamics.inputs import case_array
 from vehicle_assets.dynamics.stacking import clear_model_failures, model_reasons, repeat_vehicle
 from vehicle_assets.units import G_FPS2
 
@@ -205,6 +206,16 @@ def _check_condition(vehicle: Any, speed, altitude, gamma, load_factor) -> list[
     return reasons
 
 
+def _check_angles(reasons: list[str], values: torch.Tensor, name: str, limit: float) -> None:
+    """Flag the cases whose `name` is not finite or not inside (-limit, limit)."""
+    v = values.numpy()
+    for i in np.flatnonzero(~np.isfinite(v) | (np.abs(v) >= limit)):
+        reasons[i] = reasons[i] or (
+            f"{name} = {float(v[i])!r} must be finite"
+            + (f" and inside (-{limit:.6g}, {limit:.6g})" if math.isfinite(limit) else "")
+        )
+
+
 def _initial_guess(vehicle, kind, speed, altitude, gamma, given) -> torch.Tensor:
     n = speed.shape[0]
     z = torch.zeros(n, 6, dtype=DTYPE)
@@ -248,9 +259,24 @@ def trim_batch(
         if bank_rad is None and turn_rate_radps is None
         else ("bank" if bank_rad is not None else "turn_rate")
     )
-    arrays = [np.atleast_1d(np.asarray(x, float)) for x in (speed_fps, altitude_ft, gamma_rad)]
+    arrays = [
+        case_array(name, x)
+        for name, x in (
+            ("speed_fps", speed_fps),
+            ("altitude_ft", altitude_ft),
+            ("gamma_rad", gamma_rad),
+        )
+    ]
+    given_name = "bank_rad" if kind == "bank" else "turn_rate_radps"
     given = bank_rad if kind == "bank" else turn_rate_radps
-    given_np = np.atleast_1d(np.asarray(0.0 if given is None else given, float))
+    given_np = case_array(given_name, 0.0 if given is None else given)
+    sizes = {a.size for a in (*arrays, given_np)} - {1}
+    if len(sizes) > 1 or (sizes and vehicle.batch_size not in (1, *sizes)):
+        raise ValueError(
+            f"speed_fps, altitude_ft, gamma_rad and {given_name} hold "
+            f"{[a.size for a in (*arrays, given_np)]} values for a vehicle of "
+            f"{vehicle.batch_size}: give one value or one per case"
+        )
     n = max(vehicle.batch_size, *(a.size for a in arrays), given_np.size)
     speed, altitude, gamma, given = (as_tensor(a, n) for a in (*arrays, given_np))
     if kind == "bank":
@@ -260,7 +286,16 @@ def trim_batch(
     else:
         load = torch.ones(n, dtype=DTYPE)
     clear_model_failures(vehicle)
-    reasons = _check_condition(vehicle, speed, altitude, gamma, load)
+    angles = [""] * n  # an angle out of its range is the reason, before what it leads to
+    _check_angles(angles, gamma, "gamma_rad", math.pi / 2)
+    if kind != "level":
+        _check_angles(angles, given, given_name, math.pi / 2 if kind == "bank" else math.inf)
+    reasons = [
+        a or r
+        for a, r in zip(
+            angles, _check_condition(vehicle, speed, altitude, gamma, load), strict=True
+        )
+    ]
     for i, why in enumerate(model_reasons(vehicle, n)):
         reasons[i] = reasons[i] or why
     skip = torch.as_tensor([bool(r) for r in reasons])
@@ -412,6 +447,15 @@ def trim(
 
     Raises TrimError naming why when the condition cannot be trimmed.
     """
+    for name, value in (
+        ("speed_fps", speed_fps),
+        ("altitude_ft", altitude_ft),
+        ("gamma_rad", gamma_rad),
+        ("bank_rad", bank_rad),
+        ("turn_rate_radps", turn_rate_radps),
+    ):
+        if value is not None and case_array(name, value).size != 1:
+            raise ValueError(f"{name} = {value!r}: trim takes one number (trim_batch takes arrays)")
     batch = trim_batch(
         vehicle,
         speed_fps,

@@ -42,9 +42,12 @@ from vehicle_assets.metamodels.network import (
 )
 from vehicle_assets.metamodels.trainers import (
     SlopeTargets,
-    TrainingDataError,
     TrainingDataWarning,
+    as_number_array,
     check_training_data,
+    check_training_options,
+    check_validation_data,
+    count_argument,
     finish_network,
     train_batch,
 )
@@ -180,6 +183,18 @@ def nh_search(
     slope, averaged over the slopes).
     """
     start = time.perf_counter()
+    nh_start, nh_step, nh_max, repeats, retrains, block = (
+        count_argument(name, value)
+        for name, value in (
+            ("nh_start", nh_start),
+            ("nh_step", nh_step),
+            ("nh_max", nh_max),
+            ("repeats", repeats),
+            ("retrains", retrains),
+            ("block", block),
+        )
+    )
+    epochs = check_training_options(algorithm, epochs, seed)
     if nh_start < 1 or nh_step < 1 or nh_max < nh_start:
         raise ValueError(
             f"need 1 <= nh_start <= nh_max and nh_step >= 1, got nh_start={nh_start}, "
@@ -189,7 +204,7 @@ def nh_search(
         raise ValueError(
             f"repeats, retrains and block must be >= 1, got {repeats}, {retrains}, {block}"
         )
-    X_train = np.asarray(X_train, dtype=np.float64)
+    X_train = as_number_array("X_train", X_train)
     m, k = X_train.shape if X_train.ndim == 2 else (len(X_train), 0)
     grid = list(range(nh_start, nh_max + 1, nh_step))
     feasible = [h for h in grid if parameter_count(h, k) <= m]
@@ -203,19 +218,7 @@ def nh_search(
             stacklevel=2,
         )
     X_train, y_train = check_training_data(X_train, y_train, feasible, input_names, output_name)
-    X_val = np.asarray(X_val, dtype=np.float64)
-    y_val = np.ravel(np.asarray(y_val, dtype=np.float64))
-    if X_val.ndim != 2 or X_val.shape[1] != k or len(X_val) != len(y_val) or len(y_val) == 0:
-        raise TrainingDataError(
-            f"validation set of shape {X_val.shape} with {len(y_val)} targets does not match "
-            f"{k} training inputs"
-        )
-    bad = ~np.isfinite(X_val).all(axis=1) | ~np.isfinite(y_val)
-    if bad.any():
-        raise TrainingDataError(
-            f"{int(bad.sum())} validation rows have NaN or inf values (rows "
-            f"{np.flatnonzero(bad)[:10].tolist()})"
-        )
+    X_val, y_val = check_validation_data(X_val, y_val, k)
     grid = feasible
     x_scaling, y_scaling = MapMinMax.fit(X_train), MapMinMax.fit(y_train)
     options = dict(

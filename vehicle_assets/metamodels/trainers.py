@@ -11,6 +11,7 @@ units, one value per epoch (index 0 = the initial network).
 
 from __future__ import annotations
 
+import numbers
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -75,6 +76,38 @@ class TrainingDataError(ValueError):
 
 class TrainingDataWarning(UserWarning):
     """A training set that trains but badly (constant inputs, fewer cases than Hassoun's m >> d)."""
+
+
+MAX_MAGNITUDE = 1e100
+"""The largest |value| a training set may hold: beyond it the squared errors overflow float64."""
+
+
+def as_number_array(name: str, value: object) -> np.ndarray:
+    """`value` as a float64 array; TrainingDataError naming `name` where it is not an array of
+    real numbers (None, text, booleans, nested sequences, objects)."""
+    if value is None or isinstance(value, str | bytes):
+        raise TrainingDataError(f"{name} = {value!r} is not an array of numbers")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as error:
+        raise TrainingDataError(f"{name} is not an array of numbers: {error}") from None
+    if raw.dtype.kind in "OUSV":
+        for index, cell in np.ndenumerate(raw):
+            if isinstance(cell, bool | np.bool_) or not isinstance(cell, numbers.Real):
+                raise TrainingDataError(
+                    f"{name}{list(index)} = {cell!r} is not a number (an array of numbers is "
+                    "needed)"
+                )
+    elif raw.dtype.kind not in "iuf":
+        raise TrainingDataError(f"{name} has dtype {raw.dtype}; an array of numbers is needed")
+    return raw.astype(np.float64)
+
+
+def count_argument(name: str, value: object, low: int = 1) -> int:
+    """`value` as an int; TrainingDataError naming `name` unless it is an integer >= low."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral) or value < low:
+        raise TrainingDataError(f"{name} = {value!r} must be an integer >= {low}")
+    return int(value)
 
 
 @dataclass
@@ -496,12 +529,14 @@ def check_training_data(
     (m < d). Warnings: constant input columns (no information; MATLAB initnw gives them zero
     weight), and m < 10 d (Hassoun: good generalisation needs m >> d).
     """
-    X = np.asarray(X, dtype=np.float64)
-    y = np.ravel(np.asarray(y, dtype=np.float64))
+    X = as_number_array("X", X)
+    y = np.ravel(as_number_array("y", y))
     if X.ndim != 2:
         raise TrainingDataError(f"inputs must be a 2-D array (cases, inputs), got shape {X.shape}")
     if len(X) != len(y):
         raise TrainingDataError(f"{len(X)} input rows but {len(y)} {output_name} values")
+    if len(X) == 0 or X.shape[1] == 0:
+        raise TrainingDataError(f"inputs of shape {X.shape}: no training cases or no inputs")
     names = list(input_names) if input_names is not None else [f"x{j}" for j in range(X.shape[1])]
     if len(names) != X.shape[1]:
         raise TrainingDataError(f"{len(names)} input names for {X.shape[1]} input columns")
@@ -514,8 +549,15 @@ def check_training_data(
             cols.append(output_name)
         raise TrainingDataError(
             f"{len(rows)} of {len(X)} training rows have NaN or inf values (rows "
-            f"{rows[:10].tolist()}{' ...' if len(rows) > 10 else ''}; columns {cols}); drop or "
-            "repair them before training"
+            f"{rows[:10].tolist()}{' ...' if len(rows) > 10 else ''}; input or target columns "
+            f"{cols}); drop or repair them before training"
+        )
+    huge = (np.abs(X) > MAX_MAGNITUDE).any(axis=1) | (np.abs(y) > MAX_MAGNITUDE)
+    if huge.any():
+        rows = np.flatnonzero(huge)
+        raise TrainingDataError(
+            f"{len(rows)} training rows (rows {rows[:10].tolist()}) hold values beyond "
+            f"+-{MAX_MAGNITUDE:g} in the inputs or {output_name}: their squared errors overflow"
         )
     if np.ptp(y) == 0:
         raise TrainingDataError(f"the {output_name} target is constant ({y[0]!r}) over all cases")
@@ -527,7 +569,7 @@ def check_training_data(
             TrainingDataWarning,
             stacklevel=2,
         )
-    sizes = [int(hidden)] if np.isscalar(hidden) else [int(h) for h in hidden]
+    sizes = [count_argument("hidden", h) for h in ([hidden] if np.ndim(hidden) == 0 else hidden)]
     m, k = X.shape
     too_few = [h for h in sizes if m < parameter_count(h, k)]
     if too_few:
@@ -547,6 +589,34 @@ def check_training_data(
             stacklevel=2,
         )
     return X, y
+
+
+def check_validation_data(X_val: object, y_val: object, n_inputs: int) -> tuple[np.ndarray, ...]:
+    """Validate a validation set for `n_inputs` training inputs; the errors name it."""
+    X_val = as_number_array("X_val", X_val)
+    y_val = np.ravel(as_number_array("y_val", y_val))
+    if X_val.ndim != 2 or X_val.shape[1] != n_inputs or len(X_val) != len(y_val) or not len(y_val):
+        raise TrainingDataError(
+            f"validation set of shape {X_val.shape} with {len(y_val)} targets does not match "
+            f"{n_inputs} training inputs"
+        )
+    bad = ~np.isfinite(X_val).all(axis=1) | ~np.isfinite(y_val)
+    bad |= (np.abs(X_val) > MAX_MAGNITUDE).any(axis=1) | (np.abs(y_val) > MAX_MAGNITUDE)
+    if bad.any():
+        raise TrainingDataError(
+            f"{int(bad.sum())} validation rows have NaN, inf or values beyond "
+            f"+-{MAX_MAGNITUDE:g} (rows {np.flatnonzero(bad)[:10].tolist()})"
+        )
+    return X_val, y_val
+
+
+def check_training_options(algorithm: object, epochs: object, seed: object) -> int:
+    """The epochs as an int, once algorithm, epochs and seed are checked (errors name them)."""
+    if not isinstance(algorithm, str) or algorithm not in TRAINING_ALGORITHMS:
+        raise TrainingDataError(f"algorithm = {algorithm!r} must be one of {TRAINING_ALGORITHMS}")
+    if not isinstance(seed, torch.Generator):
+        count_argument("seed", seed, 0)
+    return count_argument("epochs", epochs)
 
 
 @contextmanager
@@ -697,7 +767,10 @@ def fit_network(
     num_threads: torch threads while training (default 1, robust on a shared CPU; None: as set).
     slopes: derivative targets of the training cases (derivative-augmented training).
     """
+    epochs = check_training_options(algorithm, epochs, seed)
     X, y = check_training_data(X, y, hidden, input_names, output_name)
+    if X_val is not None or y_val is not None:
+        X_val, y_val = check_validation_data(X_val, y_val, X.shape[1])
     net = BatchedNetwork([hidden], X.shape[1], MapMinMax.fit(X), MapMinMax.fit(y), dtype)
     net.initialize([seed])
     result = train_batch(

@@ -13,6 +13,7 @@ squared coefficients (Sudret 2008, Reliab. Eng. Syst. Saf. 93, 964-979), which i
 from __future__ import annotations
 
 import math
+import numbers
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -299,7 +300,15 @@ def evaluate(
     outputs and whose optional ``valid`` (bool) and ``reason`` (str) columns flag failed rows.
     """
     n = x.shape[0]
-    raw = model(x)
+    try:
+        raw = model(x)
+    except UncertaintyInputError:
+        raise
+    except (IndexError, KeyError, TypeError, ValueError) as error:
+        raise UncertaintyInputError(
+            f"model failed on inputs of shape {x.shape} (the distribution's {x.shape[1]} "
+            f"variables): {type(error).__name__}: {error}"
+        ) from error
     given_reasons = np.full(n, "", dtype=object)
     given_valid = np.ones(n, dtype=bool)
     if hasattr(raw, "columns") and hasattr(raw, "to_numpy"):
@@ -310,9 +319,9 @@ def evaluate(
             given_valid = frame["valid"].to_numpy(dtype=bool)
         metric_columns = [c for c in frame.columns if c not in ("reason", "valid")]
         names = tuple(str(c) for c in metric_columns)
-        values = frame[metric_columns].to_numpy(dtype=float)
+        values = _output_values(frame[metric_columns])
     else:
-        values = np.asarray(raw, dtype=float)
+        values = _output_values(raw)
         if values.ndim == 1:
             values = values[:, None]
         names = None
@@ -338,6 +347,19 @@ def evaluate(
             bad = [names[j] for j in np.flatnonzero(~finite[i])]
             reasons[i] = "non-finite output: " + ", ".join(bad)
     return Evaluation(x, values, valid, reasons), names
+
+
+def _output_values(raw: Any) -> np.ndarray:
+    """A model's outputs as floats; UncertaintyInputError where they are not numbers."""
+    array = np.asarray(raw.to_numpy() if hasattr(raw, "to_numpy") else raw)
+    if array.dtype.kind not in "iufb" and not (array.dtype.kind == "O" and raw is not None):
+        raise UncertaintyInputError(
+            f"model output of dtype {array.dtype} (shape {array.shape}) is not an array of numbers"
+        )
+    try:
+        return array.astype(float)
+    except (TypeError, ValueError) as error:
+        raise UncertaintyInputError(f"model output is not an array of numbers: {error}") from None
 
 
 def _moments_standard_errors(y: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -479,22 +501,51 @@ def _agreement(pce_mean, pce_std, mc: MonteCarloResult, sigmas: float) -> dict:
 
 def _rule(rule: str) -> str:
     """The node rule's canonical name (``lhs`` is ``latin_hypercube``)."""
-    if rule not in RULES:
+    if not isinstance(rule, str) or rule not in RULES:
         raise UncertaintyInputError(f"rule must be one of {sorted(RULES)}, got {rule!r}")
     return RULES[rule]
 
 
+def _whole_number(value: object) -> bool:
+    """An integer, or a float that is one (3.0); not a boolean."""
+    if isinstance(value, bool | np.bool_):
+        return False
+    if isinstance(value, numbers.Integral):
+        return True
+    return isinstance(value, numbers.Real) and math.isfinite(value) and float(value).is_integer()
+
+
+def _real(value: object) -> bool:
+    return (
+        isinstance(value, numbers.Real)
+        and not isinstance(value, bool | np.bool_)
+        and math.isfinite(value)
+    )
+
+
 def _check_options(
-    order: int | None, samples: int | None, oversampling: float, mc_samples: int
+    order: object,
+    samples: object,
+    oversampling: object,
+    mc_samples: object,
+    seed: object = 0,
+    max_excluded_fraction: object = 0.0,
 ) -> None:
-    if order is not None and (int(order) != order or order < 1):
+    """Refuse, by name, an option that is not a number of the kind and range it must be."""
+    if order is not None and not (_whole_number(order) and order >= 1):
         raise UncertaintyInputError(f"order must be an integer >= 1, got {order!r}")
-    if samples is not None and (int(samples) != samples or samples < 2):
+    if samples is not None and not (_whole_number(samples) and samples >= 2):
         raise UncertaintyInputError(f"samples must be an integer >= 2, got {samples!r}")
-    if oversampling < 1.0:
-        raise UncertaintyInputError(f"oversampling must be >= 1, got {oversampling}")
-    if mc_samples < 0 or (0 < mc_samples < 10):
-        raise UncertaintyInputError(f"mc_samples must be 0 or >= 10, got {mc_samples}")
+    if not (_real(oversampling) and oversampling >= 1.0):
+        raise UncertaintyInputError(f"oversampling must be a number >= 1, got {oversampling!r}")
+    if not (_whole_number(mc_samples) and (mc_samples == 0 or mc_samples >= 10)):
+        raise UncertaintyInputError(f"mc_samples must be 0 or an integer >= 10, got {mc_samples!r}")
+    if not (_whole_number(seed) and seed >= 0):
+        raise UncertaintyInputError(f"seed must be an integer >= 0, got {seed!r}")
+    if not (_real(max_excluded_fraction) and 0.0 <= max_excluded_fraction < 1.0):
+        raise UncertaintyInputError(
+            f"max_excluded_fraction must be a number in [0, 1), got {max_excluded_fraction!r}"
+        )
 
 
 def bonferroni_sigmas(outputs: int) -> float:
@@ -816,9 +867,12 @@ def propagate(
     :class:`CollocationNodes`, :func:`fit_order`, :func:`stability`,
     :func:`monte_carlo_agreement` and :class:`OrderSelection`; then :func:`combine_orders`.
     """
+    if not callable(model):
+        raise UncertaintyInputError(f"model = {model!r} is not callable ((n, d) array -> outputs)")
     rule = _rule(rule)
     names_in = _check_dimensions(model, distribution, input_names)
-    _check_options(order, samples, oversampling, mc_samples)
+    _check_options(order, samples, oversampling, mc_samples, seed, max_excluded_fraction)
+    seed, mc_samples = int(seed), int(mc_samples)
     searched = order is None
     mc, names_out, mc_sigmas = monte_carlo_reference(
         model,

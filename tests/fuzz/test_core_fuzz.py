@@ -403,6 +403,12 @@ def test_linearize_names_a_bad_point_or_gives_finite_matrices(case, method):
     _count("linearize", "linearised")
 
 
+NOT_A_NUMBER = st.one_of(
+    st.sampled_from([math.nan, math.inf, -math.inf, None, "120", "", True, False, {"v": 1.0}, []]),
+    st.text(max_size=3),
+)
+
+
 class _Linearization:
     def __init__(self, A, state):
         self.A, self.state = A, state
@@ -418,7 +424,9 @@ def _good_linearization():
 @st.composite
 def linearizations(draw):
     good = _good_linearization()
-    action = draw(st.sampled_from(["good", "perturbed", "none", "A", "state", "shape", "speed"]))
+    action = draw(
+        st.sampled_from(["good", "perturbed", "none", "A", "state", "shape", "speed", "cell"])
+    )
     if action == "good":
         return good, set()
     if action == "none":
@@ -432,8 +440,15 @@ def linearizations(draw):
     if action == "speed":
         state[:3] = 0.0
         return _Linearization(A, state), {"state", "speed"}
+    if action == "cell":  # any cell of A or the state set to a value that is not a number
+        which = draw(st.sampled_from(["A", "state"]))
+        target = (A if which == "A" else state).astype(object)
+        target.flat[draw(st.integers(0, target.size - 1))] = draw(NOT_A_NUMBER)
+        return _Linearization(*((target, state) if which == "A" else (A, target))), {which}
     target = A if action == "A" else state
-    target.flat[draw(st.integers(0, 7))] = draw(st.sampled_from([math.nan, math.inf, -math.inf]))
+    target.flat[draw(st.integers(0, target.size - 1))] = draw(
+        st.sampled_from([math.nan, math.inf, -math.inf])
+    )
     return _Linearization(A, state), {action}
 
 

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from vehicle_assets.dynamics.inputs import number_array
 from vehicle_assets.units import G_FPS2
 
 _MODE_STATES = (0, 1, 2, 3, 4, 5, 6, 7)
@@ -62,8 +63,8 @@ def time_constant(rate: Any) -> np.ndarray:
 def _as_batch(lin: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if not (hasattr(lin, "A") and hasattr(lin, "state")):
         raise ValueError(f"lin = {lin!r} is not a linearisation (it needs .A and .state)")
-    a = np.asarray(lin.A, float)
-    state = np.asarray(lin.state, float)
+    a = number_array("lin.A", lin.A)
+    state = number_array("lin.state", lin.state)
     if a.ndim == 2:
         a, state = a[None], state[None]
     if a.ndim != 3 or a.shape[1:] != (12, 12) or state.shape != (a.shape[0], 12):
@@ -203,7 +204,7 @@ def modes_batch(lin: Any) -> dict[str, dict[str, np.ndarray]]:
 def modes(lin: Any) -> dict[str, dict[str, Any]]:
     """Modes of one linearisation: mode -> metric -> value (complex eigenvalues, floats)."""
     a, speed, _ = _as_batch(lin)
-    if not np.isfinite(np.asarray(lin.state, float)).all():
+    if not np.isfinite(number_array("lin.state", lin.state)).all():
         raise ValueError(f"lin.state = {np.asarray(lin.state).tolist()} is not finite")
     if a.shape[0] != 1:
         raise ValueError(f"lin holds {a.shape[0]} linearisations; modes is for one (modes_batch)")

@@ -301,7 +301,7 @@ def _mission(given: object, passengers: float) -> dict[str, float]:
     merged = {**_default_mission(), **table}
     for name in ("passengers", "first_class"):
         value = merged[name]
-        if isinstance(value, float) and value == int(value):
+        if isinstance(value, float) and value.is_integer():  # not NaN or inf: Mission names them
             merged[name] = int(value)
     try:
         Mission(**merged).validated()

@@ -237,3 +237,11 @@ def test_propagate_names_a_bad_argument(arguments, named):
     distribution = chaospy.J(chaospy.Uniform(0.0, 1.0), chaospy.Uniform(0.0, 1.0))
     with pytest.raises(UncertaintyInputError, match=named):
         propagate(arguments.pop("model"), distribution, **arguments)
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_a_non_finite_passenger_count_in_the_config_is_named(value):  # int(nan): ValueError
+    from vehicle_assets import aircraft
+
+    with pytest.raises(aircraft.AircraftConfigError, match=f"mission.first_class = {value}"):
+        aircraft.loads(f"[mission]\nfirst_class = {value}\n", path="fuzzed.toml")

@@ -1,8 +1,18 @@
 """The training policy: the paper's trainer per output and the epoch caps of fast trainers."""
 
+from types import SimpleNamespace
+
 import pytest
 
-from vehicle_assets.metamodels.training_policy import PAPER_TRAINING_POLICY, TrainingPolicy
+from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES
+from vehicle_assets.metamodels.training_policy import (
+    DYNAMIC_VALUE_SEARCH,
+    PAPER_TRAINING_POLICY,
+    SearchBudget,
+    TrainingPolicy,
+    ValueSearch,
+    training_profile,
+)
 
 
 def test_paper_trainers_and_cm_on_trainlm():
@@ -31,3 +41,60 @@ def test_seed_is_fixed_per_output():
 def test_unknown_algorithm_is_refused():
     with pytest.raises(ValueError, match=r"unknown training algorithms \['adam'\]"):
         TrainingPolicy(algorithm_by_output={"CL": "adam"})
+
+
+PAPER_SCALE = SimpleNamespace(nh_start=4, nh_step=4, nh_max=40, repeats=3, retrains=10)
+SMOKE_SCALE = SimpleNamespace(nh_start=4, nh_step=4, nh_max=12, repeats=1, retrains=2)
+"""The paper and smoke scale profiles' Nh searches (orchestration.scale.PROFILES)."""
+
+
+def test_the_paper_profile_is_the_papers_search_for_every_output():
+    """`paper` overrides no search: every output runs the scale profile's grid with the paper's
+    trainer (SCG, trainbr for the engine deck, trainlm for Cm) and the run's 3,000 epochs."""
+    policy = training_profile("paper")
+    assert policy is PAPER_TRAINING_POLICY and policy == TrainingPolicy()
+    assert dict(policy.value_search) == {} and policy.structured_outputs == ()
+    for output in OUTPUT_SOURCES:
+        assert policy.search(output) is None and policy.search(output, PAPER_SCALE) is None
+        paper_algorithm = {"thrust": "br", "sfc": "br", "Cm": "lm"}.get(output, "scg")
+        assert policy.algorithm(output) == paper_algorithm
+        assert policy.epochs(output, 3000) == (300 if output == "Cm" else 3000)
+
+
+def test_the_dynamic_profile_uses_its_value_search_per_output():
+    """`dynamic` trains each value output with its own trainer, epochs and Nh grid at paper
+    scale; CL and Cm keep the paper's trainer and the scale's search; the structured lateral
+    outputs keep their structured search; a smoke run keeps its smaller grid."""
+    policy = training_profile("dynamic")
+    assert dict(policy.value_search) == dict(DYNAMIC_VALUE_SEARCH)
+    assert set(policy.value_search) == (
+        set(OUTPUT_SOURCES) - {"CL", "Cm"} - set(policy.structured_outputs)
+    )
+    assert {o for o, v in policy.value_search.items() if v.algorithm == "lm"} == (
+        set(policy.value_search) - {"thrust"}
+    )
+    assert policy.algorithm("thrust") == "br" and policy.epochs("thrust", 3000) == 3000
+    assert policy.epochs("sfc", 3000) == 1000 and policy.epochs("Ixx", 3000) == 100
+    for output, chosen in DYNAMIC_VALUE_SEARCH.items():
+        assert policy.algorithm(output) == chosen.algorithm
+        assert policy.search(output, PAPER_SCALE) == chosen.search
+        assert policy.search(output, SMOKE_SCALE) is None
+        expected = chosen.epochs or {"lm": 300}.get(chosen.algorithm, 3000)
+        assert policy.epochs(output, 3000) == min(3000, expected)
+        assert policy.epochs(output, 40) == 40
+    for output in ("CL", "Cm"):
+        assert policy.algorithm(output) == PAPER_TRAINING_POLICY.algorithm(output)
+        assert policy.epochs(output, 3000) == PAPER_TRAINING_POLICY.epochs(output, 3000)
+        assert policy.search(output, PAPER_SCALE) is None
+    for output in policy.structured_outputs:
+        assert policy.search(output, PAPER_SCALE) == policy.structured_search
+
+
+def test_a_value_search_for_a_structured_output_or_an_unknown_trainer_is_refused():
+    budget = SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3)
+    with pytest.raises(ValueError, match=r"structured outputs \['CY'\] cannot have a value_search"):
+        TrainingPolicy(structured_outputs=("CY",), value_search={"CY": ValueSearch("lm", budget)})
+    with pytest.raises(ValueError, match=r"unknown training algorithms \['adam'\]"):
+        TrainingPolicy(value_search={"CDi": ValueSearch("adam", budget)})
+    with pytest.raises(ValueError, match="epochs must be >= 1"):
+        ValueSearch("lm", budget, epochs=0)

@@ -6,7 +6,9 @@ trainer each output gets and caps the budget of trainers that converge in far fe
 Two named policies (`TRAINING_PROFILES`): `paper`, the paper's configuration (values only, SCG,
 its Nh search), kept so that its NN-against-RSE comparison and figures can be regenerated; and
 `dynamic`, the default, whose lateral coefficients are structured metamodels of their
-stability and control derivatives (metamodels.structured), fitted by Levenberg-Marquardt.
+stability and control derivatives (metamodels.structured), fitted by Levenberg-Marquardt, and
+whose other value networks (engine deck, drags, masses; not CL and Cm) get a cheaper search of
+their own (`ValueSearch`), chosen on the paper-scale training sets (benchmarks/training_budget.py).
 """
 
 from __future__ import annotations
@@ -39,6 +41,27 @@ class SearchBudget:
     repeats: int
     retrains: int
 
+    def fits(self, ceiling: object) -> bool:
+        """Whether this search is no larger than `ceiling`'s (anything with the same fields,
+        e.g. a scale profile): its largest Nh, repeats and retrains each at most the ceiling's."""
+        fields = ("nh_max", "repeats", "retrains")
+        return all(getattr(self, name) <= getattr(ceiling, name) for name in fields)
+
+
+@dataclass(frozen=True)
+class ValueSearch:
+    """A value output's trainer and Nh search where a policy replaces the paper's: `algorithm`,
+    its epoch cap `epochs` (None: the run's budget, capped by `epoch_limit_by_algorithm`) and the
+    Nh grid and counts `search`."""
+
+    algorithm: str
+    search: SearchBudget
+    epochs: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.epochs is not None and self.epochs < 1:
+            raise ValueError(f"ValueSearch epochs must be >= 1 or None, got {self.epochs}")
+
 
 @dataclass(frozen=True)
 class TrainingPolicy:
@@ -49,7 +72,8 @@ class TrainingPolicy:
     term, metamodels.structured), each term by `structured_algorithm` with `structured_search`
     (None: the scale profile's search); slope_weight_by_output: outputs whose value networks
     learn their slopes too (derivative-augmented loss, trainers.SlopeTargets), with the slopes'
-    weight in the loss.
+    weight in the loss; value_search: value outputs (not structured) whose trainer, epochs and
+    Nh search replace the ones above and the scale profile's (`ValueSearch`).
     """
 
     name: str = "paper"
@@ -63,16 +87,21 @@ class TrainingPolicy:
     structured_search: SearchBudget | None = None
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
     extra_case_variables: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    value_search: Mapping[str, ValueSearch] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         named = {self.default_algorithm, self.structured_algorithm}
         named |= {*self.algorithm_by_output.values(), *self.epoch_limit_by_algorithm}
+        named |= {search.algorithm for search in self.value_search.values()}
         unknown = sorted(named - set(TRAINING_ALGORITHMS))
         if unknown:
             raise ValueError(f"unknown training algorithms {unknown}; known: {TRAINING_ALGORITHMS}")
         both = sorted(set(self.structured_outputs) & set(self.slope_weight_by_output))
         if both:
             raise ValueError(f"outputs {both} cannot be both structured and slope-weighted")
+        both = sorted(set(self.structured_outputs) & set(self.value_search))
+        if both:
+            raise ValueError(f"structured outputs {both} cannot have a value_search")
 
     def structured(self, output: str) -> bool:
         """Whether `output` is trained as a structured metamodel."""
@@ -98,12 +127,29 @@ class TrainingPolicy:
         """The trainer of `output`'s networks (of each term, for a structured output)."""
         if self.structured(output):
             return self.structured_algorithm
+        if output in self.value_search:
+            return self.value_search[output].algorithm
         return self.algorithm_by_output.get(output, self.default_algorithm)
 
     def epochs(self, output: str, budget: int) -> int:
         """The epochs `output`'s networks train for, given a run's epoch `budget`."""
-        limit = self.epoch_limit_by_algorithm.get(self.algorithm(output))
+        override = self.value_search.get(output)
+        limit = override.epochs if override is not None else None
+        if limit is None:
+            limit = self.epoch_limit_by_algorithm.get(self.algorithm(output))
         return budget if limit is None else min(budget, limit)
+
+    def search(self, output: str, ceiling: object | None = None) -> SearchBudget | None:
+        """The Nh grid and counts of `output`'s search where the policy sets them (a structured
+        output's `structured_search`, a value output's `value_search`); None: the scale
+        profile's. A value search larger than `ceiling` (the run's scale profile: a smoke run's
+        search is smaller than the paper-scale economy) gives way to the ceiling's, None."""
+        if self.structured(output):
+            return self.structured_search
+        override = self.value_search.get(output)
+        if override is None or (ceiling is not None and not override.search.fits(ceiling)):
+            return None
+        return override.search
 
     @staticmethod
     def seed(output: str) -> int:
@@ -114,11 +160,42 @@ class TrainingPolicy:
 PAPER_TRAINING_POLICY = TrainingPolicy()
 """The paper's configuration: values only, its trainers (Cm on trainlm), its Nh search."""
 
+_LM_GRID = SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3)
+DYNAMIC_VALUE_SEARCH: Mapping[str, ValueSearch] = MappingProxyType(
+    {
+        "sfc": ValueSearch(
+            "lm", SearchBudget(nh_start=16, nh_step=8, nh_max=32, repeats=1, retrains=3), 1000
+        ),
+        "thrust": ValueSearch(
+            "br", SearchBudget(nh_start=16, nh_step=4, nh_max=24, repeats=1, retrains=3)
+        ),
+        "CDi": ValueSearch("lm", _LM_GRID, epochs=150),
+        "CDf": ValueSearch("lm", _LM_GRID, epochs=150),
+        "empty_weight": ValueSearch(
+            "lm", SearchBudget(nh_start=8, nh_step=8, nh_max=16, repeats=1, retrains=3)
+        ),
+        **{
+            output: ValueSearch("lm", _LM_GRID, epochs=100)
+            for output in ("gross_weight", "fuel_weight", "cg_x_ft", "Ixx", "Iyy", "Izz", "Ixz")
+        },
+    }
+)
+"""The dynamic profile's value outputs' trainer and search at paper scale (every output but the
+structured CY, Cl, Cn and CL, Cm, which keep the paper's): one training per Nh and three
+retrains; trainlm over Nh 8, 16, 24 (empty_weight: 8, 16) with 100 (masses) or 150 (drags)
+epochs; sfc by trainlm over Nh 16, 24, 32 at 1,000 epochs (300 left it at 1.7x the paper's trainbr
+error); thrust by the paper's trainbr at 3,000 epochs over Nh 16, 20, 24 (trainlm, even at 1,000
+epochs, stayed at 1.6x). Chosen per output by
+benchmarks/training_budget.py on the paper-scale training sets: validation R >= 0.999 where the
+paper's champion had it and validation MAE at most 1.10x the champion's, then the fastest (times
+within 25 % counted as equal, the lowest MAE of those)."""
+
 DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     name="dynamic",
     structured_outputs=("CY", "Cl", "Cn"),
     structured_search=SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3),
     extra_case_variables={"lateral_aero": ("vtail_position",)},
+    value_search=DYNAMIC_VALUE_SEARCH,
 )
 """The default: the lateral coefficients as structured metamodels of their stability and control
 derivatives (the dutch roll, roll and spiral modes depend on those, not on the values), each
@@ -127,9 +204,10 @@ three retrains; the fin's position, which the paper's Table 1 holds fixed in the
 varied there and an input of the lateral networks (its arm sets Cn_beta: with it at the baseline,
 the paper-scale structured Cn_beta matches the lattice's to about 1 % on fresh cruise designs;
 with it varied as Table 1 varies it and unseen, both networks miss by 20-70 % on most designs and
-get the sign wrong near neutral directional stability); everything
-else as the paper. Measured on the paper-scale training sets: Cn_beta in symmetric flight to R
-0.9998 (Nh 16) against 0.994 for the slope of the value network."""
+get the sign wrong near neutral directional stability); the other value outputs but CL and Cm
+by `DYNAMIC_VALUE_SEARCH`; CL and Cm as the paper. Measured on the paper-scale training sets:
+Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for the slope of the value
+network."""
 
 TRAINING_PROFILES: Mapping[str, TrainingPolicy] = MappingProxyType(
     {"paper": PAPER_TRAINING_POLICY, "dynamic": DYNAMIC_TRAINING_POLICY}

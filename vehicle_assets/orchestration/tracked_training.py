@@ -34,7 +34,11 @@ from vehicle_assets.metamodels.nh_search import NhSearchResult, nh_search
 from vehicle_assets.metamodels.structured import structured_search
 from vehicle_assets.metamodels.structured import term_name as structured_term_name
 from vehicle_assets.metamodels.trainers import SlopeTargets
-from vehicle_assets.metamodels.training_policy import PAPER_TRAINING_POLICY, TrainingPolicy
+from vehicle_assets.metamodels.training_policy import (
+    PAPER_TRAINING_POLICY,
+    SearchBudget,
+    TrainingPolicy,
+)
 from vehicle_assets.orchestration.concurrency import acquire_record_lock, release_record_lock
 from vehicle_assets.orchestration.plots import markdown_image, new_figure, png_bytes
 from vehicle_assets.orchestration.registry import (
@@ -288,7 +292,8 @@ def train_and_track(
             "curve": fit["curve"].reset_index().to_dict(orient="list"),
             "quadratic": fit["quadratic"],
         }
-        _log_parent(client, parent_id, summary, scale, fit["history"])
+        search = policy.search(output, scale) or scale
+        _log_parent(client, parent_id, summary, scale, fit["history"], search)
         with tempfile.TemporaryDirectory() as folder:
             root = Path(folder)
             metadata = {
@@ -380,7 +385,7 @@ def _search(
         "algorithm": policy.algorithm(output),
         "num_threads": torch.get_num_threads(),
     }
-    budget = (policy.structured_search if policy.structured(output) else None) or scale
+    budget = policy.search(output, scale) or scale
     grid = {
         "nh_start": budget.nh_start,
         "nh_step": budget.nh_step,
@@ -451,21 +456,27 @@ def _search(
 
 
 def _log_parent(
-    client, run_id: str, summary: dict, scale: ScaleProfile, history: np.ndarray | None
+    client,
+    run_id: str,
+    summary: dict,
+    scale: ScaleProfile,
+    history: np.ndarray | None,
+    search: SearchBudget | ScaleProfile,
 ) -> None:
     """The run's headline metrics, all the chosen network's (raw and normalised: MAE as % of the
-    target's range, R, the RSE ratio), its parameters, and its training loss downsampled to
-    <= CURVE_POINTS epochs. The search's per-Nh and per-network results are table artifacts."""
+    target's range, R, the RSE ratio), its parameters (the Nh grid and counts of `search`, the
+    policy's or the scale profile's), and its training loss downsampled to <= CURVE_POINTS
+    epochs. The search's per-Nh and per-network results are table artifacts."""
     stamp = int(time.time() * 1000)
     params = {
         "hidden_neurons": summary["hidden_neurons"],
         "algorithm": summary["algorithm"],
         "epochs": summary["epochs"],
-        "repeats": scale.repeats,
-        "retrains": scale.retrains,
-        "nh_start": scale.nh_start,
-        "nh_step": scale.nh_step,
-        "nh_max": scale.nh_max,
+        "repeats": search.repeats,
+        "retrains": search.retrains,
+        "nh_start": search.nh_start,
+        "nh_step": search.nh_step,
+        "nh_max": search.nh_max,
         "n_train": summary["n_train"],
         "n_validation": summary["n_validation"],
         "scale": scale.name,

@@ -99,6 +99,7 @@ CANDIDATES: dict[str, Candidate] = {
     "lm_16_32_e3000": Candidate("lm", 3000, 16, 8, 32, 1, 3),
     "br_16_32_e1000": Candidate("br", 1000, 16, 8, 32, 1, 3),
     "br_16_32_e3000": Candidate("br", 3000, 16, 8, 32, 1, 3),
+    "br_16_24_e3000": Candidate("br", 3000, 16, 4, 24, 1, 3),
 }
 MASS_CANDIDATES = ("lm_8_24", "lm_8_16", "lm_8_24_e100", "scg_8_24")
 CANDIDATES_BY_OUTPUT: dict[str, tuple[str, ...]] = {
@@ -110,6 +111,7 @@ CANDIDATES_BY_OUTPUT: dict[str, tuple[str, ...]] = {
         "lm_8_24_f32",
         "lm_8_24_e1000",
         "lm_16_32_e1000",
+        "br_16_24_e3000",
     ),
     "CDi": ("lm_8_24", "lm_8_24_e150", "lm_8_24_f32"),
     "CDf": ("lm_8_24", "lm_8_24_e150", "lm_8_24_f32"),

@@ -7,7 +7,7 @@ Two named policies (`TRAINING_PROFILES`): `paper`, the paper's configuration (va
 its Nh search), kept so that its NN-against-RSE comparison and figures can be regenerated; and
 `dynamic`, the default, whose lateral coefficients are structured metamodels of their
 stability and control derivatives (metamodels.structured), fitted by Levenberg-Marquardt, and
-whose other value networks (engine deck, drags, masses; not CL and Cm) get a cheaper search of
+whose other value networks (engine deck, CDf, masses; not CL, Cm, CDi) get a cheaper search of
 their own (`ValueSearch`), chosen on the paper-scale training sets (benchmarks/training_budget.py).
 """
 
@@ -169,7 +169,6 @@ DYNAMIC_VALUE_SEARCH: Mapping[str, ValueSearch] = MappingProxyType(
         "thrust": ValueSearch(
             "br", SearchBudget(nh_start=16, nh_step=4, nh_max=24, repeats=1, retrains=3)
         ),
-        "CDi": ValueSearch("lm", _LM_GRID, epochs=150),
         "CDf": ValueSearch("lm", _LM_GRID, epochs=150),
         "empty_weight": ValueSearch(
             "lm", SearchBudget(nh_start=8, nh_step=8, nh_max=16, repeats=1, retrains=3)
@@ -181,14 +180,18 @@ DYNAMIC_VALUE_SEARCH: Mapping[str, ValueSearch] = MappingProxyType(
     }
 )
 """The dynamic profile's value outputs' trainer and search at paper scale (every output but the
-structured CY, Cl, Cn and CL, Cm, which keep the paper's): one training per Nh and three
-retrains; trainlm over Nh 8, 16, 24 (empty_weight: 8, 16) with 100 (masses) or 150 (drags)
+structured CY, Cl, Cn and CL, Cm and CDi, which keep the paper's): one training per Nh and three
+retrains; trainlm over Nh 8, 16, 24 (empty_weight: 8, 16) with 100 (masses) or 150 (CDf)
 epochs; sfc by trainlm over Nh 16, 24, 32 at 1,000 epochs (300 left it at 1.7x the paper's trainbr
 error); thrust by the paper's trainbr at 3,000 epochs over Nh 16, 20, 24 (trainlm, even at 1,000
 epochs, stayed at 1.6x). Chosen per output by
 benchmarks/training_budget.py on the paper-scale training sets: validation R >= 0.999 where the
 paper's champion had it and validation MAE at most 1.10x the champion's, then the fastest (times
-within 25 % counted as equal, the lowest MAE of those)."""
+within 25 % counted as equal, the lowest MAE of those). CDi keeps the paper's SCG search: its
+trainlm network (150 epochs, validation MAE 1.08x the champion's) met that rule but moved the
+cruise phugoid (damping error median 0.0045 -> 0.013, Level agreement 80 -> 58 % of 60 fresh
+designs in dynamic_model_validation); with the paper's CDi and the others as here, both were as
+the paper's search gave them."""
 
 DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     name="dynamic",
@@ -204,9 +207,9 @@ three retrains; the fin's position, which the paper's Table 1 holds fixed in the
 varied there and an input of the lateral networks (its arm sets Cn_beta: with it at the baseline,
 the paper-scale structured Cn_beta matches the lattice's to about 1 % on fresh cruise designs;
 with it varied as Table 1 varies it and unseen, both networks miss by 20-70 % on most designs and
-get the sign wrong near neutral directional stability); the other value outputs but CL and Cm
-by `DYNAMIC_VALUE_SEARCH`; CL and Cm as the paper. Measured on the paper-scale training sets:
-Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for the slope of the value
+get the sign wrong near neutral directional stability); the other value outputs but CL, Cm and
+CDi by `DYNAMIC_VALUE_SEARCH`; CL, Cm and CDi as the paper. Measured on the paper-scale training
+sets: Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for the slope of the value
 network."""
 
 TRAINING_PROFILES: Mapping[str, TrainingPolicy] = MappingProxyType(

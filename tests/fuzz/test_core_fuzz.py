@@ -22,7 +22,12 @@ from hypothesis import event, given
 from hypothesis import strategies as st
 
 from tests.fuzz.strategies import NASTY, fuzz, names_one_of
-from vehicle_assets.metamodels.trainers import MAX_MAGNITUDE
+from vehicle_assets.metamodels.trainers import (
+    MAX_EPOCHS,
+    MAX_HIDDEN,
+    MAX_MAGNITUDE,
+    MAX_NETWORKS,
+)
 
 OUTCOMES: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
 
@@ -110,8 +115,21 @@ def arrays(draw, good: np.ndarray, vector: bool) -> tuple[object, bool]:
     return (frame["y"] if vector else frame), True  # a frame of numbers is a matrix
 
 
+def _mid_range_integer(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and 5 <= value <= MAX_EPOCHS
+
+
+NASTY_COUNT = st.one_of(
+    NASTY.filter(lambda value: not _mid_range_integer(value)),
+    st.sampled_from([MAX_HIDDEN + 1, MAX_NETWORKS + 1, MAX_EPOCHS + 1, 10**9, 10**12]),
+)
+"""Nasty values of a count (epochs, Nh, repeats): an integer between 5 and the largest allowed
+count is left out, because it is a valid request whose training a fuzz cannot afford (10**9
+epochs was a 24 GB history before counts had an upper bound)."""
+
+
 def _count_or(value, low: int, high: int) -> st.SearchStrategy:
-    return st.one_of(st.integers(low, high), NASTY, st.integers(-3, 0))
+    return st.one_of(st.integers(low, high), NASTY_COUNT, st.integers(-3, 0))
 
 
 def _is_count(value: object, low: int, high: int | None = None) -> bool:
@@ -129,7 +147,7 @@ def _is_count(value: object, low: int, high: int | None = None) -> bool:
     arrays(GOOD_Y, vector=True),
     st.one_of(st.integers(1, 2), NASTY, st.integers(-2, 0), st.just(10**6)),
     st.one_of(st.sampled_from(["scg", "lm", "lbfgs"]), NASTY),
-    st.one_of(st.integers(1, 4), NASTY, st.integers(-2, 0)),
+    st.one_of(st.integers(1, 4), NASTY_COUNT, st.integers(-2, 0)),
     st.one_of(st.integers(0, 3), NASTY),
 )
 def test_fit_network_trains_or_names_the_bad_argument(
@@ -143,7 +161,7 @@ def test_fit_network_trains_or_names_the_bad_argument(
         "y": y_good,
         "hidden": _is_count(hidden, 1, 4),  # 20 cases carry at most a 2-4-1 network
         "algorithm": isinstance(algorithm, str) and algorithm in ("scg", "lm", "lbfgs"),
-        "epochs": _is_count(epochs, 1),
+        "epochs": _is_count(epochs, 1, MAX_EPOCHS),
         "seed": _is_count(seed, 0),
     }
 
@@ -189,9 +207,11 @@ def test_nh_search_searches_or_names_the_bad_argument(x_case, y_case, xv_case, y
         zip(("X", "y", "X_val", "y_val"), (x_case, y_case, xv_case, yv_case), strict=True)
     )
     good = {name: ok for name, (_, ok) in arrays_given.items()}
-    for name in ("nh_start", "nh_step", "repeats", "retrains", "epochs", "block"):
-        good[name] = _is_count(options[name], 1)
-    good["nh_max"] = _is_count(options["nh_max"], 1) and (
+    highs = {"nh_start": MAX_HIDDEN, "nh_step": MAX_HIDDEN, "epochs": MAX_EPOCHS}
+    highs |= {"repeats": MAX_NETWORKS, "retrains": MAX_NETWORKS, "block": None}
+    for name, high in highs.items():
+        good[name] = _is_count(options[name], 1, high)
+    good["nh_max"] = _is_count(options["nh_max"], 1, MAX_HIDDEN) and (
         not good["nh_start"] or options["nh_max"] >= options["nh_start"]
     )
     good["seed"] = _is_count(options["seed"], 0)
@@ -503,10 +523,10 @@ def _distributions():
     st.sampled_from(["good"] * 4 + ["one_variable", "abc", "none"]),
     st.fixed_dictionaries(
         {
-            "order": st.one_of(st.just(1), NASTY, st.integers(-2, 0)),
+            "order": st.one_of(st.just(1), NASTY_COUNT, st.integers(-2, 0)),
             "rule": st.one_of(st.sampled_from(["sobol", "lhs"]), NASTY),
             "seed": st.one_of(st.integers(0, 3), NASTY),
-            "mc_samples": st.one_of(st.just(0), st.just(16), NASTY, st.integers(1, 9)),
+            "mc_samples": st.one_of(st.just(0), st.just(16), NASTY_COUNT, st.integers(1, 9)),
             "oversampling": st.one_of(st.just(3.0), NASTY),
             "max_excluded_fraction": st.one_of(st.just(0.2), NASTY),
         }
@@ -514,7 +534,12 @@ def _distributions():
 )
 def test_propagate_expands_or_names_the_bad_argument(model_name, distribution_name, options):
     from vehicle_assets.uncertainty import propagate
-    from vehicle_assets.uncertainty.propagation import RULES
+    from vehicle_assets.uncertainty.propagation import (
+        MAX_ORDER,
+        MAX_OVERSAMPLING,
+        MAX_SAMPLES,
+        RULES,
+    )
 
     model, model_good = MODELS[model_name]
     distribution, distribution_good = _distributions().get(
@@ -523,11 +548,13 @@ def test_propagate_expands_or_names_the_bad_argument(model_name, distribution_na
     good = {
         "model": model_good,
         "distribution": distribution_good,
-        "order": _is_count(options["order"], 1),
+        "order": _is_count(options["order"], 1, MAX_ORDER),
         "rule": isinstance(options["rule"], str) and options["rule"] in RULES,
         "seed": _is_count(options["seed"], 0),
-        "mc_samples": _is_count(options["mc_samples"], 0) and not 0 < options["mc_samples"] < 10,
-        "oversampling": _is_real(options["oversampling"]) and options["oversampling"] >= 1.0,
+        "mc_samples": _is_count(options["mc_samples"], 0, MAX_SAMPLES)
+        and not 0 < options["mc_samples"] < 10,
+        "oversampling": _is_real(options["oversampling"])
+        and 1.0 <= options["oversampling"] <= MAX_OVERSAMPLING,
         "max_excluded_fraction": _is_real(options["max_excluded_fraction"])
         and 0.0 <= options["max_excluded_fraction"] < 1.0,
     }

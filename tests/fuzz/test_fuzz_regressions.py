@@ -88,7 +88,7 @@ TINY_Y = TINY_X[:, 0] + TINY_X[:, 1] ** 2
 @pytest.mark.parametrize(
     ("arguments", "named"),
     [
-        ({"hidden": "abc"}, "hidden = 'abc' must be an integer >= 1"),  # was int('abc')
+        ({"hidden": "abc"}, "hidden = 'abc' must be an integer in 1..1,000"),  # was int('abc')
         ({"hidden": 2.5}, "hidden = 2.5 must be"),  # was trained silently at Nh 2
         ({"hidden": 0}, "hidden = 0 must be"),  # was a torch shape error
         ({"epochs": "3"}, "epochs = '3' must be an integer"),  # was a TypeError in the trainer
@@ -216,10 +216,10 @@ def test_modes_names_a_non_finite_linearisation_and_the_batch_flags_it():
 @pytest.mark.parametrize(
     ("arguments", "named"),
     [
-        ({"order": "abc"}, "order must be an integer >= 1, got 'abc'"),  # int('abc')
-        ({"order": True}, "order must be an integer >= 1, got True"),  # was order 1
+        ({"order": "abc"}, "order must be an integer in 1..12, got 'abc'"),  # int('abc')
+        ({"order": True}, "order must be an integer in 1..12, got True"),  # was order 1
         ({"rule": ["sobol"]}, r"rule must be one of .*got \['sobol'\]"),  # unhashable list
-        ({"oversampling": "abc"}, "oversampling must be a number >= 1"),  # '<' str and float
+        ({"oversampling": "abc"}, r"oversampling must be a number in \[1, 100\]"),  # '<' str, float
         ({"seed": -1}, "seed must be an integer >= 0, got -1"),  # scipy's
         ({"max_excluded_fraction": float("nan")}, "max_excluded_fraction must be a number"),
         ({"model": "abc"}, "model = 'abc' is not callable"),  # 'str' object is not callable
@@ -245,3 +245,37 @@ def test_a_non_finite_passenger_count_in_the_config_is_named(value):  # int(nan)
 
     with pytest.raises(aircraft.AircraftConfigError, match=f"mission.first_class = {value}"):
         aircraft.loads(f"[mission]\nfirst_class = {value}\n", path="fuzzed.toml")
+
+
+@pytest.mark.parametrize(
+    ("argument", "value"),
+    [("epochs", 10**9), ("hidden", 10**6), ("nh_max", 10**12), ("repeats", 10**9)],
+)
+def test_an_absurd_count_is_refused_before_anything_is_allocated(argument, value):
+    # was a 24 GB loss history (epochs 1e9) or a grid list of 1e12 Nh values: the OOM killer
+    from vehicle_assets.metamodels import fit_network, nh_search
+    from vehicle_assets.metamodels.trainers import TrainingDataError
+
+    rng = np.random.default_rng(0)
+    X, y = rng.uniform(size=(20, 2)), rng.uniform(size=20)
+    message = rf"{argument} = {value!r} must be an integer in 1\.\."
+    with pytest.raises(TrainingDataError, match=message):
+        if argument in ("epochs", "hidden"):
+            fit_network(X, y, **{"hidden": 2, "epochs": 3, argument: value})
+        else:
+            nh_search(X, y, X[:5], y[:5], **{"nh_start": 1, "nh_max": 2, argument: value})
+
+
+@pytest.mark.parametrize(
+    ("option", "value"), [("order", 10**6), ("mc_samples", 10**12), ("oversampling", 1e300)]
+)
+def test_propagate_refuses_an_absurd_size_by_name(option, value):
+    # order 1e6, 1e12 Monte Carlo samples or an oversampling of 1e300 were taken as asked
+    import chaospy
+
+    from vehicle_assets.uncertainty import propagate
+    from vehicle_assets.uncertainty.propagation import UncertaintyInputError
+
+    distribution = chaospy.J(chaospy.Uniform(0, 1), chaospy.Uniform(-1, 1))
+    with pytest.raises(UncertaintyInputError, match=rf"^{option} must be .* in "):
+        propagate(lambda x: x[:, :1] + 2 * x[:, 1:], distribution, **{option: value})

@@ -41,6 +41,8 @@ from vehicle_assets.metamodels.network import (
     seed_generator,
 )
 from vehicle_assets.metamodels.trainers import (
+    MAX_HIDDEN,
+    MAX_NETWORKS,
     SlopeTargets,
     TrainingDataWarning,
     as_number_array,
@@ -184,14 +186,14 @@ def nh_search(
     """
     start = time.perf_counter()
     nh_start, nh_step, nh_max, repeats, retrains, block = (
-        count_argument(name, value)
-        for name, value in (
-            ("nh_start", nh_start),
-            ("nh_step", nh_step),
-            ("nh_max", nh_max),
-            ("repeats", repeats),
-            ("retrains", retrains),
-            ("block", block),
+        count_argument(name, value, 1, high)
+        for name, value, high in (
+            ("nh_start", nh_start, MAX_HIDDEN),
+            ("nh_step", nh_step, MAX_HIDDEN),
+            ("nh_max", nh_max, MAX_HIDDEN),
+            ("repeats", repeats, MAX_NETWORKS),
+            ("retrains", retrains, MAX_NETWORKS),
+            ("block", block, None),
         )
     )
     epochs = check_training_options(algorithm, epochs, seed)

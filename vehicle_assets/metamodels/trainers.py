@@ -80,6 +80,13 @@ class TrainingDataWarning(UserWarning):
 
 MAX_MAGNITUDE = 1e100
 """The largest |value| a training set may hold: beyond it the squared errors overflow float64."""
+MAX_EPOCHS = 100_000
+"""The most epochs a training may ask for (the paper's: 3,000). A training preallocates its loss
+history, (networks, epochs + 1) floats: an epoch count of 1e9 was a 24 GB allocation."""
+MAX_HIDDEN = 1_000
+"""The most hidden neurons a network or an Nh grid may ask for (the paper's grid: up to 40)."""
+MAX_NETWORKS = 1_000
+"""The most trainings per Nh (repeats) or retrains of the optimum a search may ask for."""
 
 
 def as_number_array(name: str, value: object) -> np.ndarray:
@@ -103,10 +110,13 @@ def as_number_array(name: str, value: object) -> np.ndarray:
     return raw.astype(np.float64)
 
 
-def count_argument(name: str, value: object, low: int = 1) -> int:
-    """`value` as an int; TrainingDataError naming `name` unless it is an integer >= low."""
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral) or value < low:
-        raise TrainingDataError(f"{name} = {value!r} must be an integer >= {low}")
+def count_argument(name: str, value: object, low: int = 1, high: int | None = None) -> int:
+    """`value` as an int; TrainingDataError naming `name` unless it is an integer in
+    low..high (high None: no upper bound)."""
+    integer = not isinstance(value, bool | np.bool_) and isinstance(value, numbers.Integral)
+    if not integer or value < low or (high is not None and value > high):
+        rule = f">= {low}" if high is None else f"in {low}..{high:,}"
+        raise TrainingDataError(f"{name} = {value!r} must be an integer {rule}")
     return int(value)
 
 
@@ -569,7 +579,10 @@ def check_training_data(
             TrainingDataWarning,
             stacklevel=2,
         )
-    sizes = [count_argument("hidden", h) for h in ([hidden] if np.ndim(hidden) == 0 else hidden)]
+    sizes = [
+        count_argument("hidden", h, 1, MAX_HIDDEN)
+        for h in ([hidden] if np.ndim(hidden) == 0 else hidden)
+    ]
     m, k = X.shape
     too_few = [h for h in sizes if m < parameter_count(h, k)]
     if too_few:
@@ -616,7 +629,7 @@ def check_training_options(algorithm: object, epochs: object, seed: object) -> i
         raise TrainingDataError(f"algorithm = {algorithm!r} must be one of {TRAINING_ALGORITHMS}")
     if not isinstance(seed, torch.Generator):
         count_argument("seed", seed, 0)
-    return count_argument("epochs", epochs)
+    return count_argument("epochs", epochs, 1, MAX_EPOCHS)
 
 
 @contextmanager

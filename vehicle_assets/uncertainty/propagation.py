@@ -523,6 +523,15 @@ def _real(value: object) -> bool:
     )
 
 
+MAX_ORDER = 12
+"""The highest expansion order an option may ask for (the reports use 2 and 3; order 12 in the
+paper's 11 variables is already 1.4 million terms)."""
+MAX_SAMPLES = 10_000_000
+"""The most model evaluations a sample count (`samples`, `mc_samples`) may ask for."""
+MAX_OVERSAMPLING = 100.0
+"""The largest oversampling of the expansion's terms a regression may ask for."""
+
+
 def _check_options(
     order: object,
     samples: object,
@@ -532,14 +541,20 @@ def _check_options(
     max_excluded_fraction: object = 0.0,
 ) -> None:
     """Refuse, by name, an option that is not a number of the kind and range it must be."""
-    if order is not None and not (_whole_number(order) and order >= 1):
-        raise UncertaintyInputError(f"order must be an integer >= 1, got {order!r}")
-    if samples is not None and not (_whole_number(samples) and samples >= 2):
-        raise UncertaintyInputError(f"samples must be an integer >= 2, got {samples!r}")
-    if not (_real(oversampling) and oversampling >= 1.0):
-        raise UncertaintyInputError(f"oversampling must be a number >= 1, got {oversampling!r}")
-    if not (_whole_number(mc_samples) and (mc_samples == 0 or mc_samples >= 10)):
-        raise UncertaintyInputError(f"mc_samples must be 0 or an integer >= 10, got {mc_samples!r}")
+    if order is not None and not (_whole_number(order) and 1 <= order <= MAX_ORDER):
+        raise UncertaintyInputError(f"order must be an integer in 1..{MAX_ORDER}, got {order!r}")
+    if samples is not None and not (_whole_number(samples) and 2 <= samples <= MAX_SAMPLES):
+        raise UncertaintyInputError(
+            f"samples must be an integer in 2..{MAX_SAMPLES:,}, got {samples!r}"
+        )
+    if not (_real(oversampling) and 1.0 <= oversampling <= MAX_OVERSAMPLING):
+        raise UncertaintyInputError(
+            f"oversampling must be a number in [1, {MAX_OVERSAMPLING:g}], got {oversampling!r}"
+        )
+    if not (_whole_number(mc_samples) and (mc_samples == 0 or 10 <= mc_samples <= MAX_SAMPLES)):
+        raise UncertaintyInputError(
+            f"mc_samples must be 0 or an integer in 10..{MAX_SAMPLES:,}, got {mc_samples!r}"
+        )
     if not (_whole_number(seed) and seed >= 0):
         raise UncertaintyInputError(f"seed must be an integer >= 0, got {seed!r}")
     if not (_real(max_excluded_fraction) and 0.0 <= max_excluded_fraction < 1.0):

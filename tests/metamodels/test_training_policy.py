@@ -63,12 +63,12 @@ def test_the_paper_profile_is_the_papers_search_for_every_output():
 
 def test_the_dynamic_profile_uses_its_value_search_per_output():
     """`dynamic` trains each value output with its own trainer, epochs and Nh grid at paper
-    scale; CL, Cm and CDi keep the paper's trainer and the scale's search; the structured lateral
-    outputs keep their structured search; a smoke run keeps its smaller grid."""
+    scale; CDi keeps the paper's trainer and the scale's search; the structured outputs (the
+    lateral ones, CL and Cm) keep their structured search; a smoke run keeps its smaller grid."""
     policy = training_profile("dynamic")
     assert dict(policy.value_search) == dict(DYNAMIC_VALUE_SEARCH)
     assert set(policy.value_search) == (
-        set(OUTPUT_SOURCES) - {"CL", "Cm", "CDi"} - set(policy.structured_outputs)
+        set(OUTPUT_SOURCES) - {"CDi"} - set(policy.structured_outputs)
     )
     assert {o for o, v in policy.value_search.items() if v.algorithm == "lm"} == (
         set(policy.value_search) - {"thrust"}
@@ -82,7 +82,8 @@ def test_the_dynamic_profile_uses_its_value_search_per_output():
         expected = chosen.epochs or {"lm": 300}.get(chosen.algorithm, 3000)
         assert policy.epochs(output, 3000) == min(3000, expected)
         assert policy.epochs(output, 40) == 40
-    for output in ("CL", "Cm", "CDi"):
+    assert {"CL", "Cm"} <= set(policy.structured_outputs)
+    for output in ("CDi",):
         assert policy.algorithm(output) == PAPER_TRAINING_POLICY.algorithm(output)
         assert policy.epochs(output, 3000) == PAPER_TRAINING_POLICY.epochs(output, 3000)
         assert policy.search(output, PAPER_SCALE) is None

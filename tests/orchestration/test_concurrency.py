@@ -16,14 +16,13 @@ import shutil
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 from dagster import DagsterInstance, DagsterRunStatus
 
+from tests.orchestration.smoke_state import REPOSITORY, smoke_environment
 from vehicle_assets.orchestration import concurrency
 
-REPOSITORY = Path(__file__).resolve().parents[2]
 OUTPUT = "fuel_weight"
 MATERIALISE = """
 import sys
@@ -40,16 +39,6 @@ sys.exit(0 if result.success else 1)
 """
 
 
-def _environment(home: Path) -> dict[str, str]:
-    return {
-        **os.environ,
-        "VEHICLE_ASSETS_HOME": str(home),
-        "DAGSTER_HOME": str(home / "dagster"),
-        "VEHICLE_ASSETS_SCALE": "smoke",
-        "PYTHONPATH": str(REPOSITORY),
-    }
-
-
 @pytest.fixture(scope="module")
 def two_at_once(smoke_rebuild, smoke_home, tmp_path_factory):
     """(state folder, the two processes' outputs) after both trainings ran at the same moment."""
@@ -60,7 +49,7 @@ def two_at_once(smoke_rebuild, smoke_home, tmp_path_factory):
     processes = [
         subprocess.Popen(
             [sys.executable, "-c", MATERIALISE, f"network_{OUTPUT}"],
-            env=_environment(home),
+            env=smoke_environment(home),
             cwd=REPOSITORY,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
@@ -135,7 +124,7 @@ def test_a_second_rebuild_on_a_busy_state_folder_is_refused_by_name(tmp_path, mo
     with concurrency.rebuild_lock():
         refused = subprocess.run(
             [sys.executable, "-m", "vehicle_assets.cli", "rebuild", "--scale", "smoke"],
-            env=_environment(tmp_path),
+            env=smoke_environment(tmp_path),
             cwd=REPOSITORY,
             capture_output=True,
             text=True,
@@ -162,7 +151,7 @@ def test_a_killed_rebuild_does_not_block_the_next(tmp_path, monkeypatch):
     monkeypatch.setenv("VEHICLE_ASSETS_HOME", str(tmp_path))
     holder = subprocess.Popen(
         [sys.executable, "-c", HOLD_REBUILD_LOCK],
-        env=_environment(tmp_path),
+        env=smoke_environment(tmp_path),
         stdout=subprocess.PIPE,
         text=True,
         start_new_session=True,

@@ -24,8 +24,8 @@ from pathlib import Path
 import pytest
 from dagster import DagsterEventType, DagsterInstance, DagsterRunStatus
 
+from tests.orchestration.smoke_state import REPOSITORY, smoke_environment
 from tests.orchestration.test_determinism import _weights
-from tests.orchestration.test_resume import REPOSITORY, _environment
 from vehicle_assets.orchestration import recovery
 
 OUTPUTS = ("gross_weight", "fuel_weight", "Izz")  # ~2-3 s searches each in a smoke rebuild
@@ -111,7 +111,7 @@ def killed_training(smoke_rebuild, smoke_home, tmp_path_factory):
             shutil.copy(smoke_home / "data" / name, home / "data" / name)
     (home / "dagster").mkdir()
     (home / "dagster" / "dagster.yaml").write_text("telemetry:\n  enabled: false\n")
-    env = _environment(home)
+    env = smoke_environment(home)
     with open(home / "killed_run.log", "w") as log:
         killed = subprocess.Popen(
             [sys.executable, "-c", TRAIN, *STEPS],

@@ -20,21 +20,11 @@ import pandas as pd
 import pytest
 from dagster import DagsterEventType, DagsterInstance, DagsterRunStatus
 
+from tests.orchestration.smoke_state import REPOSITORY, smoke_environment
 from vehicle_assets.orchestration import recovery
 from vehicle_assets.orchestration.resources import MLflowTracking
 
-REPOSITORY = Path(__file__).resolve().parents[2]
 SIZING_CHUNKS = 2  # 150 smoke cases in chunks of 100 (disciplines.sizing_runs)
-
-
-def _environment(home: Path) -> dict[str, str]:
-    return {
-        **os.environ,
-        "VEHICLE_ASSETS_HOME": str(home),
-        "DAGSTER_HOME": str(home / "dagster"),
-        "VEHICLE_ASSETS_SCALE": "smoke",
-        "PYTHONPATH": str(REPOSITORY),
-    }
 
 
 def _wait_for(path_glob: str, root: Path, process: subprocess.Popen, timeout_s: float) -> Path:
@@ -55,7 +45,7 @@ def killed_and_resumed(tmp_path_factory: pytest.TempPathFactory):
     home = tmp_path_factory.mktemp("killed_home")
     (home / "dagster").mkdir()
     (home / "dagster" / "dagster.yaml").write_text("telemetry:\n  enabled: false\n")
-    env = _environment(home)
+    env = smoke_environment(home)
     with open(home / "killed_run.log", "w") as log:
         killed = subprocess.Popen(
             [sys.executable, "-m", "dagster", "asset", "materialize", "-m"]

@@ -1,9 +1,11 @@
-"""Two runs training one output at once: both succeed, no "database is locked" reaches them, no
-registry version is duplicated, and the asset's record names the version `champion` points at.
+"""Four training steps at once on one MLflow SQLite store, two of them training the same output:
+all succeed, no "database is locked" reaches them, no run is lost, no registry version is
+duplicated, and each asset's record names the version `champion` points at.
 
-The two runs are two processes materialising `network_fuel_weight` (the cheapest smoke network)
-on one new state folder (one Dagster home, which both create at once, and one MLflow SQLite
-store), from the training set and response surface of the session's smoke rebuild copied into it.
+The four runs are four processes materialising `network_fuel_weight` twice and
+`network_empty_weight` and `network_gross_weight` once each (the cheapest smoke networks) on one
+new state folder (one Dagster home, which all create at once, and one MLflow SQLite store), from
+the training sets and response surfaces of the session's smoke rebuild copied into it.
 
 A second CLI rebuild on a state folder while one runs is refused with a clear message.
 """
@@ -24,6 +26,9 @@ from tests.orchestration.smoke_state import REPOSITORY, smoke_environment
 from vehicle_assets.orchestration import concurrency
 
 OUTPUT = "fuel_weight"
+OTHERS = ("empty_weight", "gross_weight")
+STEPS = (OUTPUT, OUTPUT, *OTHERS)
+"""The four concurrent training steps: `OUTPUT` twice, each of `OTHERS` once."""
 MATERIALISE = """
 import sys
 from dagster import AssetKey, DagsterInstance, materialize
@@ -40,15 +45,17 @@ sys.exit(0 if result.success else 1)
 
 
 @pytest.fixture(scope="module")
-def two_at_once(smoke_rebuild, smoke_home, tmp_path_factory):
-    """(state folder, the two processes' outputs) after both trainings ran at the same moment."""
-    home = tmp_path_factory.mktemp("two_at_once")  # no Dagster home yet: both create it
+def four_at_once(smoke_rebuild, smoke_home, tmp_path_factory):
+    """(state folder, the processes' outputs) after the four trainings of `STEPS` ran at the same
+    moment."""
+    home = tmp_path_factory.mktemp("four_at_once")  # no Dagster home yet: all create it
     (home / "data").mkdir()
-    for name in (f"training_set_{OUTPUT}.parquet", f"response_surface_{OUTPUT}.json"):
-        shutil.copy(smoke_home / "data" / name, home / "data" / name)
+    for output in {*STEPS}:
+        for name in (f"training_set_{output}.parquet", f"response_surface_{output}.json"):
+            shutil.copy(smoke_home / "data" / name, home / "data" / name)
     processes = [
         subprocess.Popen(
-            [sys.executable, "-c", MATERIALISE, f"network_{OUTPUT}"],
+            [sys.executable, "-c", MATERIALISE, f"network_{output}"],
             env=smoke_environment(home),
             cwd=REPOSITORY,
             stdout=subprocess.PIPE,
@@ -56,7 +63,7 @@ def two_at_once(smoke_rebuild, smoke_home, tmp_path_factory):
             text=True,
             start_new_session=True,
         )
-        for _ in range(2)
+        for output in STEPS
     ]
     outputs = [process.communicate(timeout=400)[0] for process in processes]
     for process, output in zip(processes, outputs, strict=True):
@@ -64,17 +71,18 @@ def two_at_once(smoke_rebuild, smoke_home, tmp_path_factory):
     return home, outputs
 
 
-def test_both_runs_succeed_without_a_locked_database(two_at_once):
-    home, outputs = two_at_once
+def test_every_run_succeeds_without_a_locked_database(four_at_once):
+    home, outputs = four_at_once
     assert not any("database is locked" in output for output in outputs)
     with DagsterInstance.from_config(str(home / "dagster")) as instance:
-        assert [run.status for run in instance.get_runs()] == [DagsterRunStatus.SUCCESS] * 2
+        runs = instance.get_runs()
+    assert [run.status for run in runs] == [DagsterRunStatus.SUCCESS] * len(STEPS)
 
 
-def test_the_record_names_the_champion_and_no_version_is_duplicated(two_at_once):
+def test_the_record_names_the_champion_and_no_version_is_duplicated(four_at_once):
     from mlflow import MlflowClient
 
-    home, _ = two_at_once
+    home, _ = four_at_once
     uri = f"sqlite:///{home / 'mlflow.db'}"
     client = MlflowClient(tracking_uri=uri, registry_uri=uri)
     name = f"vehicle_assets.{OUTPUT}"
@@ -87,8 +95,27 @@ def test_the_record_names_the_champion_and_no_version_is_duplicated(two_at_once)
     assert record["run_id"] == champion.run_id
     experiment = client.get_experiment_by_name("vehicle_assets")
     runs = client.search_runs([experiment.experiment_id], "tags.kind = 'nh_search'")
-    assert sorted(run.info.status for run in runs) == ["FINISHED", "FINISHED"]
+    assert sorted(run.info.status for run in runs) == ["FINISHED"] * len(STEPS)
+    assert sorted(run.data.tags["output"] for run in runs) == sorted(STEPS)
     assert client.search_runs([experiment.experiment_id], "attributes.status = 'RUNNING'") == []
+
+
+def test_no_run_of_the_four_is_lost_and_each_other_champion_is_its_own(four_at_once):
+    """The steps training `OTHERS` beside `OUTPUT`'s two: one version each, its champion is
+    the run of its own output, and the record names it."""
+    from mlflow import MlflowClient
+
+    home, _ = four_at_once
+    uri = f"sqlite:///{home / 'mlflow.db'}"
+    client = MlflowClient(tracking_uri=uri, registry_uri=uri)
+    for output in OTHERS:
+        name = f"vehicle_assets.{output}"
+        (version,) = client.search_model_versions(f"name = '{name}'")
+        champion = client.get_model_version_by_alias(name, "champion")
+        assert champion.version == version.version == "1"
+        assert client.get_run(champion.run_id).data.tags["output"] == output
+        record = json.loads((home / "data" / f"network_{output}.json").read_text())
+        assert (record["model_version"], record["run_id"]) == ("1", champion.run_id)
 
 
 HOLD_AND_REPORT = """
@@ -166,3 +193,29 @@ def test_a_killed_rebuild_does_not_block_the_next(tmp_path, monkeypatch):
     holder.wait(timeout=30)
     with concurrency.rebuild_lock():
         assert f"process {os.getpid()}" in concurrency.rebuild_lock_path().read_text()
+
+
+def test_steps_fork_from_a_preloaded_server_unless_told_to_spawn(monkeypatch):
+    """The default start method forks each step from a server that imported PRELOAD_MODULES;
+    `spawn` is Dagster's own; any other value is refused by name."""
+    monkeypatch.delenv(concurrency.START_METHOD_ENV, raising=False)
+    config = concurrency.multiprocess_config()
+    preload = {"preload_modules": list(concurrency.PRELOAD_MODULES)}
+    assert config["start_method"] == {"forkserver": preload}
+    assert config["max_concurrent"] == concurrency.max_concurrent_steps()
+    monkeypatch.setenv(concurrency.START_METHOD_ENV, "spawn")
+    assert concurrency.multiprocess_config()["start_method"] == {"spawn": {}}
+    monkeypatch.setenv(concurrency.START_METHOD_ENV, "fork")
+    with pytest.raises(ValueError, match=f"{concurrency.START_METHOD_ENV} = 'fork'"):
+        concurrency.multiprocess_config()
+
+
+def test_every_preloaded_module_exists():
+    """The forkserver skips a module it cannot import without a word: a misspelt name would
+    silently bring back the 7-9 s start of every step."""
+    import importlib.util
+
+    missing = [
+        name for name in concurrency.PRELOAD_MODULES if importlib.util.find_spec(name) is None
+    ]
+    assert missing == []

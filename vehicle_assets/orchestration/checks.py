@@ -7,10 +7,13 @@ from dagster import AssetCheckResult, AssetChecksDefinition, AssetCheckSeverity,
 from vehicle_assets import design_space
 from vehicle_assets.metamodels.outputs import AERO_OUTPUTS, OUTPUTS
 from vehicle_assets.orchestration.aircraft import AircraftResource
+from vehicle_assets.orchestration.concurrency import CHECK_PRIORITY, priority_tags
 from vehicle_assets.orchestration.resources import ScaleResource
 
 MAX_FAILED_FRACTION = 0.10
 """The paper discarded 6-10 % of its random HASC cases; more than 10 % means something is wrong."""
+
+CHECK_TAGS = priority_tags(CHECK_PRIORITY)
 
 RUN_ASSETS = (
     "longitudinal_aero_runs",
@@ -23,6 +26,7 @@ RUN_ASSETS = (
 
 def _failed_fraction_check(asset_name: str) -> AssetChecksDefinition:
     @asset_check(
+        op_tags=CHECK_TAGS,
         asset=asset_name,
         name="failed_fraction_at_most_10_percent",
         description=f"At most {MAX_FAILED_FRACTION:.0%} of the cases of {asset_name} failed.",
@@ -42,6 +46,7 @@ def _failed_fraction_check(asset_name: str) -> AssetChecksDefinition:
 
 
 @asset_check(
+    op_tags=CHECK_TAGS,
     asset="engine_deck",
     description="The deck covers the operating envelope: Mach 0-0.9 and 0-43,000 ft.",
 )
@@ -72,6 +77,7 @@ RUN_CHECKS = [_failed_fraction_check(name) for name in RUN_ASSETS]
 
 def _network_checks(output: str) -> list[AssetChecksDefinition]:
     @asset_check(
+        op_tags=CHECK_TAGS,
         asset=f"network_{output}",
         name="validation_r_above_floor",
         description=f"The {output} network's validation R reaches the scale profile's floor "
@@ -88,6 +94,7 @@ def _network_checks(output: str) -> list[AssetChecksDefinition]:
         )
 
     @asset_check(
+        op_tags=CHECK_TAGS,
         asset=f"network_{output}",
         name="better_than_response_surface",
         description=f"The {output} network's validation MAE is at most the response surface's.",
@@ -118,6 +125,7 @@ def _validation_check(name: str, what: str, keys: str) -> AssetChecksDefinition:
     `keys` names which ("trim", "modes" or "levels"), at every condition."""
 
     @asset_check(
+        op_tags=CHECK_TAGS,
         asset=VALIDATION_ASSET,
         name=name,
         description=f"{what} of the network-backed model against the physics-backed one meet "
@@ -190,6 +198,7 @@ VALIDATION_CHECKS = [
 
 
 @asset_check(
+    op_tags=CHECK_TAGS,
     asset="calibrated_error_model",
     name="held_out_coverage_within_target",
     description="The K-fold held-out coverage of the calibrated metric error's 90 % intervals "

@@ -28,6 +28,27 @@ MAX_CONCURRENT_ENV = "VEHICLE_ASSETS_MAX_CONCURRENT"
 EXECUTOR_ENV = "VEHICLE_ASSETS_EXECUTOR"
 DASK_SCHEDULER_ENV = "VEHICLE_ASSETS_DASK_SCHEDULER"
 EXECUTORS = ("multiprocess", "dask")
+START_METHOD_ENV = "VEHICLE_ASSETS_START_METHOD"
+START_METHODS = ("forkserver", "spawn")
+PRELOAD_MODULES = (
+    "vehicle_assets.definitions",
+    "torch",
+    "mlflow",
+    "mlflow.pyfunc",
+    "vehicle_assets.orchestration.tracked_training",
+    "vehicle_assets.orchestration.registry",
+    "vehicle_assets.physics.sizing",
+    "vehicle_assets.physics.aero",
+    "vehicle_assets.dynamics.analysis",
+    "vehicle_assets.uncertainty.studies",
+    "matplotlib.figure",
+)
+"""What the multiprocess executor's forkserver imports once, before it forks a process per step:
+the code location and the heavy libraries its steps use (torch, MLflow, Aviary, chaospy,
+matplotlib). A spawned step process paid 7-9 s to start Python, import these and load the
+definitions (paper scale, quiet 2-core machine), against about a second of work for most of the
+~110 steps of a rebuild. Importing them starts no threads, so forking after it is safe; each step
+sets its own torch threads (`share_cores`)."""
 
 
 def max_concurrent_steps() -> int:
@@ -43,6 +64,52 @@ def max_concurrent_steps() -> int:
             f"{MAX_CONCURRENT_ENV} = {raw!r} must be a positive integer (steps at once)"
         )
     return steps
+
+
+PRIORITY_TAG = "dagster/priority"
+RUN_PRIORITY: dict[str, int] = {
+    "lateral_aero_runs": 40,
+    "longitudinal_aero_runs": 30,
+    "propulsion_runs": 20,
+    "friction_drag_runs": 10,
+    "sizing_runs": 0,
+}
+"""Which steps the executor starts first when more are ready than it has slots: the networks,
+training sets and response surfaces of an output by the run their targets come from, in the
+order of their training cost (paper scale, dynamic profile, quiet 2-core machine: the lateral
+structured metamodels 290-320 s each, CL, CDi, Cm and thrust 150-210 s, sfc 70 s, CDf 29 s,
+the eleven mass networks 9-15 s), and the aerodynamic cases and runs before all of them, which
+they wait on. Every downstream asset waits for all the networks, so the run ends soonest when
+the longest trainings start first (longest processing time first); Dagster starts ready steps
+in plan order otherwise, which left the 5-minute lateral trainings queued behind checks and
+response surfaces."""
+AERO_PRIORITY = 50
+CHECK_PRIORITY = -10
+"""Asset checks take well under a second: they wait until no training is ready to start."""
+
+
+def priority_tags(priority: int) -> dict[str, str]:
+    """The op tags that give a step its start priority (higher starts first; untagged 0)."""
+    return {PRIORITY_TAG: str(priority)}
+
+
+def start_method() -> str:
+    """How the multiprocess executor starts a step's process: `$VEHICLE_ASSETS_START_METHOD`,
+    `forkserver` by default (forked from a process that has imported `PRELOAD_MODULES`) or
+    `spawn` (a fresh interpreter per step, Dagster's default); another value is a ValueError
+    naming the variable."""
+    name = os.environ.get(START_METHOD_ENV, "forkserver")
+    if name not in START_METHODS:
+        raise ValueError(f"{START_METHOD_ENV} = {name!r} is not one of {list(START_METHODS)}")
+    return name
+
+
+def multiprocess_config() -> dict:
+    """The multiprocess executor's configuration: `max_concurrent_steps()` steps at once, each
+    started by `start_method()`."""
+    method = start_method()
+    options = {"preload_modules": list(PRELOAD_MODULES)} if method == "forkserver" else {}
+    return {"max_concurrent": max_concurrent_steps(), "start_method": {method: options}}
 
 
 def share_cores() -> int:
@@ -122,10 +189,10 @@ def dask_steps_executor(init_context: InitExecutorContext) -> Executor:
 
 def steps_executor() -> ExecutorDefinition:
     """The code location's executor, by `$VEHICLE_ASSETS_EXECUTOR`: `multiprocess` (default: one
-    process per step, `max_concurrent_steps()` at once) or `dask`."""
+    process per step, `max_concurrent_steps()` at once, `multiprocess_config()`) or `dask`."""
     name = os.environ.get(EXECUTOR_ENV, "multiprocess")
     if name == "multiprocess":
-        return multiprocess_executor.configured({"max_concurrent": max_concurrent_steps()})
+        return multiprocess_executor.configured(multiprocess_config())
     if name == "dask":
         return dask_steps_executor
     raise ValueError(f"{EXECUTOR_ENV}={name!r} is not one of {list(EXECUTORS)}")

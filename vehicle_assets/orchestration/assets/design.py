@@ -5,9 +5,13 @@ from dagster import AssetExecutionContext, asset
 
 from vehicle_assets import design_space
 from vehicle_assets.orchestration.aircraft import AircraftResource
+from vehicle_assets.orchestration.concurrency import AERO_PRIORITY, priority_tags
 from vehicle_assets.orchestration.resources import ScaleResource, TrainingResource
 from vehicle_assets.orchestration.seeds import CASE_SEEDS
 from vehicle_assets.physics.propulsion import airplane_deck
+
+AERO_TAGS = priority_tags(AERO_PRIORITY)
+"""The aerodynamic cases and runs start first: the longest trainings wait on them."""
 
 
 def _cases(
@@ -29,7 +33,7 @@ def _cases(
     return frame
 
 
-@asset(group_name="design")
+@asset(group_name="design", op_tags=AERO_TAGS)
 def longitudinal_aero_cases(
     context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
 ) -> pd.DataFrame:
@@ -37,7 +41,7 @@ def longitudinal_aero_cases(
     return _cases(context, aircraft, "longitudinal_aero", scale.profile().aero_cases)
 
 
-@asset(group_name="design")
+@asset(group_name="design", op_tags=AERO_TAGS)
 def lateral_aero_cases(
     context: AssetExecutionContext,
     aircraft: AircraftResource,

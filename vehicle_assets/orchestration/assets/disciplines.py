@@ -11,10 +11,14 @@ from vehicle_assets.metamodels.outputs import (
     VALUES_AT_ZERO,
 )
 from vehicle_assets.orchestration.aircraft import AircraftResource
+from vehicle_assets.orchestration.concurrency import AERO_PRIORITY, priority_tags
 from vehicle_assets.orchestration.plots import markdown_image, scatter_figure
 from vehicle_assets.orchestration.runs import RunSummary, design_and_condition, run_in_chunks
 from vehicle_assets.physics import aero, friction, sizing
 from vehicle_assets.physics.propulsion import airplane_deck
+
+AERO_TAGS = priority_tags(AERO_PRIORITY)
+"""The aerodynamic cases and runs start first: the longest trainings wait on them."""
 
 
 def _record(
@@ -56,7 +60,7 @@ def _aero_evaluator(kind: str):
     return evaluate
 
 
-@asset(group_name="disciplines")
+@asset(group_name="disciplines", op_tags=AERO_TAGS)
 def longitudinal_aero_runs(
     context: AssetExecutionContext,
     aircraft: AircraftResource,
@@ -71,7 +75,7 @@ def longitudinal_aero_runs(
     return frame
 
 
-@asset(group_name="disciplines")
+@asset(group_name="disciplines", op_tags=AERO_TAGS)
 def lateral_aero_runs(
     context: AssetExecutionContext, aircraft: AircraftResource, lateral_aero_cases: pd.DataFrame
 ) -> pd.DataFrame:

@@ -15,7 +15,7 @@ from dagster import AssetExecutionContext, AssetIn, AssetsDefinition, MetadataVa
 from vehicle_assets.metamodels.datasets import SPLIT, build_training_set, input_names
 from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, OUTPUTS
 from vehicle_assets.orchestration.aircraft import AircraftResource
-from vehicle_assets.orchestration.concurrency import share_cores
+from vehicle_assets.orchestration.concurrency import RUN_PRIORITY, priority_tags, share_cores
 from vehicle_assets.orchestration.plots import significant
 from vehicle_assets.orchestration.resources import (
     MLflowTracking,
@@ -23,6 +23,12 @@ from vehicle_assets.orchestration.resources import (
     TrainingResource,
 )
 from vehicle_assets.orchestration.scale import ScaleProfile
+
+
+def output_tags(output: str) -> dict[str, str]:
+    """The op tags of `output`'s training set, response surface and network: their start
+    priority by the cost of its training (concurrency.RUN_PRIORITY)."""
+    return priority_tags(RUN_PRIORITY[OUTPUT_SOURCES[output].run])
 
 
 def split_sizes(output: str, scale: ScaleProfile, valid_cases: int) -> tuple[int, int]:
@@ -43,6 +49,7 @@ def _training_set_asset(output: str) -> AssetsDefinition:
         name=f"training_set_{output}",
         group_name="datasets",
         ins={"run": AssetIn(source.run)},
+        op_tags=output_tags(output),
         description=f"Inputs and {source.column} of the valid cases of {source.run}, split as "
         "the paper (first cases train, last cases validate).",
     )
@@ -78,6 +85,7 @@ def _response_surface_asset(output: str) -> AssetsDefinition:
         name=f"response_surface_{output}",
         group_name="metamodels",
         ins={"training_set": AssetIn(f"training_set_{output}")},
+        op_tags=output_tags(output),
         description=f"Full second-order response surface of {output}: the paper's baseline.",
     )
     def response_surface(context: AssetExecutionContext, training_set: pd.DataFrame) -> dict:
@@ -137,6 +145,7 @@ def _network_asset(output: str) -> AssetsDefinition:
             "training_set": AssetIn(f"training_set_{output}"),
             "response_surface": AssetIn(f"response_surface_{output}"),
         },
+        op_tags=output_tags(output),
         description=f"The {output} network chosen by the paper's Nh search (a structured "
         "metamodel of its derivatives where the training profile says so), tracked in MLflow "
         f"and registered as vehicle_assets.{output}@champion.",

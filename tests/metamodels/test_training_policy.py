@@ -6,6 +6,7 @@ import pytest
 
 from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES
 from vehicle_assets.metamodels.training_policy import (
+    DYNAMIC_TRAINING_POLICY,
     DYNAMIC_VALUE_SEARCH,
     PAPER_TRAINING_POLICY,
     SearchBudget,
@@ -99,3 +100,17 @@ def test_a_value_search_for_a_structured_output_or_an_unknown_trainer_is_refused
         TrainingPolicy(value_search={"CDi": ValueSearch("adam", budget)})
     with pytest.raises(ValueError, match="epochs must be >= 1"):
         ValueSearch("lm", budget, epochs=0)
+
+
+def test_only_the_dynamic_profiles_structured_terms_retrain_in_float32():
+    """The paper's networks, and every value network, retrain in float64; the dynamic profile's
+    structured terms in float32; an unknown precision is refused by name."""
+    for output in OUTPUT_SOURCES:
+        assert PAPER_TRAINING_POLICY.retrain_precision(output) == "float64"
+        expected = "float32" if DYNAMIC_TRAINING_POLICY.structured(output) else "float64"
+        assert DYNAMIC_TRAINING_POLICY.retrain_precision(output) == expected
+    assert {"CY", "Cl", "Cn", "CL", "Cm"} <= {
+        o for o in OUTPUT_SOURCES if DYNAMIC_TRAINING_POLICY.retrain_precision(o) == "float32"
+    }
+    with pytest.raises(ValueError, match="structured_retrain_precision 'float16'"):
+        TrainingPolicy(structured_retrain_precision="float16")

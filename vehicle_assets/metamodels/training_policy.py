@@ -31,6 +31,10 @@ EPOCH_LIMIT_BY_ALGORITHM: Mapping[str, int] = MappingProxyType({"lm": 300})
 Jacobian solves per network would cost the Cm search about 20 minutes."""
 
 
+RETRAIN_PRECISIONS = ("float64", "float32")
+"""The floating-point types a policy may retrain its networks in."""
+
+
 @dataclass(frozen=True)
 class SearchBudget:
     """An Nh search's grid and counts where a policy overrides the scale profile's."""
@@ -90,11 +94,17 @@ class TrainingPolicy:
     structured_search: SearchBudget | None = None
     structured_base_slope_weight: float = 0.0
     structured_base_search: SearchBudget | None = None
+    structured_retrain_precision: str = "float64"
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
     extra_case_variables: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     value_search: Mapping[str, ValueSearch] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if self.structured_retrain_precision not in RETRAIN_PRECISIONS:
+            raise ValueError(
+                f"structured_retrain_precision {self.structured_retrain_precision!r} is not one "
+                f"of {list(RETRAIN_PRECISIONS)}"
+            )
         named = {self.default_algorithm, self.structured_algorithm}
         named |= {*self.algorithm_by_output.values(), *self.epoch_limit_by_algorithm}
         named |= {search.algorithm for search in self.value_search.values()}
@@ -107,6 +117,11 @@ class TrainingPolicy:
         both = sorted(set(self.structured_outputs) & set(self.value_search))
         if both:
             raise ValueError(f"structured outputs {both} cannot have a value_search")
+
+    def retrain_precision(self, output: str) -> str:
+        """The floating-point type ("float64" or "float32") `output`'s retrained networks train
+        in: a structured output's `structured_retrain_precision`, float64 for the others."""
+        return self.structured_retrain_precision if self.structured(output) else "float64"
 
     def structured(self, output: str) -> bool:
         """Whether `output` is trained as a structured metamodel."""
@@ -203,6 +218,7 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     structured_outputs=("CY", "Cl", "Cn", "CL", "Cm"),
     structured_search=SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3),
     structured_base_search=SearchBudget(nh_start=8, nh_step=8, nh_max=40, repeats=1, retrains=3),
+    structured_retrain_precision="float32",
     extra_case_variables={"lateral_aero": ("vtail_position",)},
     value_search=DYNAMIC_VALUE_SEARCH,
 )
@@ -218,7 +234,11 @@ term at elevator = q = 0 (its own grid, Nh 8 to 40) plus their elevator and pitc
 derivatives (the lattice is linear in both; the trim elevator and the phugoid depend on them);
 the value outputs but CDi by `DYNAMIC_VALUE_SEARCH`; CDi as the paper. Measured on the
 paper-scale training sets: Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for
-the slope of the value network."""
+the slope of the value network. The structured terms' three retrains run in float32, as their
+search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh 22-23, 300 trainlm epochs, one
+thread) the retrain took 21 s against 40 s in float64, and the best of the three reached a
+validation MAE of 5.20e-5 and 1.90e-5 against 5.41e-5 and 1.95e-5
+(benchmarks/retrain_precision.py; the weights are stored in float64 either way)."""
 
 TRAINING_PROFILES: Mapping[str, TrainingPolicy] = MappingProxyType(
     {"paper": PAPER_TRAINING_POLICY, "dynamic": DYNAMIC_TRAINING_POLICY}

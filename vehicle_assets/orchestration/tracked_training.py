@@ -393,6 +393,7 @@ def _search(
         "epochs": policy.epochs(output, scale.epochs),
         "algorithm": policy.algorithm(output),
         "num_threads": torch.get_num_threads(),
+        "retrain_dtype": getattr(torch, policy.retrain_precision(output)),
     }
     budget = policy.search(output, scale) or scale
     grid = _grid(budget)

@@ -112,7 +112,7 @@ def test_no_run_of_the_four_is_lost_and_each_other_champion_is_its_own(four_at_o
         name = f"vehicle_assets.{output}"
         (version,) = client.search_model_versions(f"name = '{name}'")
         champion = client.get_model_version_by_alias(name, "champion")
-        assert champion.version == version.version == "1"
+        assert str(champion.version) == str(version.version) == "1"
         assert client.get_run(champion.run_id).data.tags["output"] == output
         record = json.loads((home / "data" / f"network_{output}.json").read_text())
         assert (record["model_version"], record["run_id"]) == ("1", champion.run_id)

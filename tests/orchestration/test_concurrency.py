@@ -219,3 +219,25 @@ def test_every_preloaded_module_exists():
         name for name in concurrency.PRELOAD_MODULES if importlib.util.find_spec(name) is None
     ]
     assert missing == []
+
+
+def test_the_forkserver_opens_and_closes_an_existing_instance_and_never_raises(
+    tmp_path, monkeypatch
+):
+    """step_preload opens the instance of `$DAGSTER_HOME` where it has one (its storage modules
+    are then loaded in every forked step), and with no home, or a storage that cannot be opened,
+    opens nothing and raises nothing: an exception there would kill the forkserver and every
+    step with it."""
+    from vehicle_assets.orchestration import step_preload
+    from vehicle_assets.orchestration.home import prepare_dagster_home
+
+    monkeypatch.delenv("DAGSTER_HOME", raising=False)
+    assert step_preload.open_and_close_instance() is False
+    home = prepare_dagster_home(tmp_path / "dagster")
+    monkeypatch.setenv("DAGSTER_HOME", str(home))
+    assert step_preload.open_and_close_instance() is True
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "dagster.yaml").write_text("storage:\n  no_such_storage: {}\n")
+    monkeypatch.setenv("DAGSTER_HOME", str(broken))
+    assert step_preload.open_and_close_instance() is False

@@ -42,13 +42,16 @@ PRELOAD_MODULES = (
     "vehicle_assets.dynamics.analysis",
     "vehicle_assets.uncertainty.studies",
     "matplotlib.figure",
+    "vehicle_assets.orchestration.step_preload",
 )
 """What the multiprocess executor's forkserver imports once, before it forks a process per step:
 the code location and the heavy libraries its steps use (torch, MLflow, Aviary, chaospy,
-matplotlib). A spawned step process paid 7-9 s to start Python, import these and load the
-definitions (paper scale, quiet 2-core machine), against about a second of work for most of the
-~110 steps of a rebuild. Importing them starts no threads, so forking after it is safe; each step
-sets its own torch threads (`share_cores`)."""
+matplotlib), and last `step_preload`, which opens and closes the run's Dagster instance so that
+its storage modules are loaded too (1.2 s of each forked step's start before). A spawned step
+process paid 7-9 s to start Python, import these and load the definitions (paper scale, quiet
+2-core machine), against about a second of work for most of the ~110 steps of a rebuild.
+Importing them starts no threads and leaves no connection open, so forking after it is safe;
+each step sets its own torch threads (`share_cores`)."""
 
 
 def max_concurrent_steps() -> int:

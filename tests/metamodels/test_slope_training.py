@@ -52,15 +52,17 @@ def test_slope_training_recovers_an_analytic_gradient():
     """Trained on values and slopes, a 4-12-1 network's slopes on fresh points match the
     function's within 3 % RMS for the large slope and 10 % for the small one (1 % of the
     target's range); trained on the values alone, the small slope misses by more than twice
-    as much."""
+    as much. 3,000 SCG epochs (the paper's budget): at 1,500 the training is not converged and
+    the large slope's error sat on the tolerance (0.0302 on numpy 2.4.6 / torch 2.13.0, where an
+    earlier environment gave just under 0.03); at 3,000 it is 0.022."""
     rng = np.random.default_rng(1)
     X = rng.uniform(-1, 1, (400, 4))
     y, slopes = _function(X)
     X_new = rng.uniform(-0.9, 0.9, (300, 4))
     _, truth = _function(X_new)
     targets = SlopeTargets(columns=(1, 2), values=slopes)
-    with_slopes = fit_network(X, y, hidden=12, epochs=1500, seed=3, slopes=targets)
-    values_only = fit_network(X, y, hidden=12, epochs=1500, seed=3)
+    with_slopes = fit_network(X, y, hidden=12, epochs=3000, seed=3, slopes=targets)
+    values_only = fit_network(X, y, hidden=12, epochs=3000, seed=3)
 
     def rms_error(network) -> np.ndarray:
         error = _network_slopes(network, X_new, [1, 2]) - truth

@@ -94,6 +94,10 @@ def _client(smoke_home):
     return MlflowClient(tracking_uri=uri, registry_uri=uri)
 
 
+VALUE_OUTPUT = "CDf"
+"""A value network in every training profile, whose run's trained networks the test counts."""
+
+
 def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home, tmp_path):
     """One run per output's search, no child run per network: each trained network is a row of
     the run's `trained_networks.csv` and its loss (<= 200 epochs kept) in `training_curves.csv`."""
@@ -113,6 +117,10 @@ def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home, tmp_path):
             [experiment.experiment_id], f"tags.mlflow.parentRunId = '{parent.info.run_id}'"
         )
         assert children == []
+    # a value network's search (a structured output's run holds one search per term)
+    (parent,) = [p for p in parents if p.data.tags["output"] == VALUE_OUTPUT]
+    summary = _value(smoke_home, f"network_{VALUE_OUTPUT}")
+    assert summary["structure"] == "values"
     folder = client.download_artifacts(parent.info.run_id, "", str(tmp_path))
     trained = pd.read_csv(f"{folder}/trained_networks.csv")
     searched = len(summary["curve"]["hidden"]) * SMOKE.repeats

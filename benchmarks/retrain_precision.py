@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import pandas as pd
@@ -55,11 +56,7 @@ def measure(home: Path, output: str, multiplier: str | None) -> list[dict]:
             y,
             X_val,
             y_val,
-            nh_start=search.nh_start,
-            nh_step=search.nh_step,
-            nh_max=search.nh_max,
-            repeats=search.repeats,
-            retrains=search.retrains,
+            **asdict(search),
             epochs=policy.epochs(output, 3000),
             algorithm=algorithm,
             seed=TrainingPolicy.seed(name),

@@ -7,13 +7,11 @@ from dagster import AssetCheckResult, AssetChecksDefinition, AssetCheckSeverity,
 from vehicle_assets import design_space
 from vehicle_assets.metamodels.outputs import AERO_OUTPUTS, OUTPUTS
 from vehicle_assets.orchestration.aircraft import AircraftResource
-from vehicle_assets.orchestration.concurrency import CHECK_PRIORITY, priority_tags
+from vehicle_assets.orchestration.concurrency import CHECK_TAGS
 from vehicle_assets.orchestration.resources import ScaleResource
 
 MAX_FAILED_FRACTION = 0.10
 """The paper discarded 6-10 % of its random HASC cases; more than 10 % means something is wrong."""
-
-CHECK_TAGS = priority_tags(CHECK_PRIORITY)
 
 RUN_ASSETS = (
     "longitudinal_aero_runs",

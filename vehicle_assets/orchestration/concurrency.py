@@ -96,6 +96,13 @@ def priority_tags(priority: int) -> dict[str, str]:
     return {PRIORITY_TAG: str(priority)}
 
 
+AERO_TAGS = priority_tags(AERO_PRIORITY)
+"""The aerodynamic cases' and runs' op tags: they start first (the longest trainings wait on
+them)."""
+CHECK_TAGS = priority_tags(CHECK_PRIORITY)
+"""Every asset check's op tags: checks start last."""
+
+
 def start_method() -> str:
     """How the multiprocess executor starts a step's process: `$VEHICLE_ASSETS_START_METHOD`,
     `forkserver` by default (forked from a process that has imported `PRELOAD_MODULES`) or

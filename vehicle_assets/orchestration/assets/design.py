@@ -5,13 +5,10 @@ from dagster import AssetExecutionContext, asset
 
 from vehicle_assets import design_space
 from vehicle_assets.orchestration.aircraft import AircraftResource
-from vehicle_assets.orchestration.concurrency import AERO_PRIORITY, priority_tags
+from vehicle_assets.orchestration.concurrency import AERO_TAGS
 from vehicle_assets.orchestration.resources import ScaleResource, TrainingResource
 from vehicle_assets.orchestration.seeds import CASE_SEEDS
 from vehicle_assets.physics.propulsion import airplane_deck
-
-AERO_TAGS = priority_tags(AERO_PRIORITY)
-"""The aerodynamic cases and runs start first: the longest trainings wait on them."""
 
 
 def _cases(

@@ -11,14 +11,11 @@ from vehicle_assets.metamodels.outputs import (
     VALUES_AT_ZERO,
 )
 from vehicle_assets.orchestration.aircraft import AircraftResource
-from vehicle_assets.orchestration.concurrency import AERO_PRIORITY, priority_tags
+from vehicle_assets.orchestration.concurrency import AERO_TAGS
 from vehicle_assets.orchestration.plots import markdown_image, scatter_figure
 from vehicle_assets.orchestration.runs import RunSummary, design_and_condition, run_in_chunks
 from vehicle_assets.physics import aero, friction, sizing
 from vehicle_assets.physics.propulsion import airplane_deck
-
-AERO_TAGS = priority_tags(AERO_PRIORITY)
-"""The aerodynamic cases and runs start first: the longest trainings wait on them."""
 
 
 def _record(

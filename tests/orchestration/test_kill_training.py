@@ -67,6 +67,20 @@ def _searches(home: Path, client=None) -> dict[str, list[str]]:
     return found
 
 
+def _fresh_searches(home: Path, client, within_s: float) -> set[str]:
+    """The outputs whose nh_search run is RUNNING and began under `within_s` seconds ago: a
+    search killed then is still running at the kill (a smoke search takes 2-3 s), where one seen
+    RUNNING near its end may finish between the poll and the kill."""
+    experiment = client.get_experiment_by_name("vehicle_assets")
+    if experiment is None:
+        return set()
+    now_ms = time.time() * 1000.0
+    runs = client.search_runs(
+        [experiment.experiment_id], "tags.kind = 'nh_search' and attributes.status = 'RUNNING'"
+    )
+    return {r.data.tags["output"] for r in runs if now_ms - r.info.start_time < within_s * 1000}
+
+
 def _succeeded(instance: DagsterInstance, run_id: str) -> list[str]:
     """The network steps (not their checks) that succeeded in run `run_id`."""
     records = instance.get_records_for_run(run_id, of_type=DagsterEventType.STEP_SUCCESS).records
@@ -74,9 +88,10 @@ def _succeeded(instance: DagsterInstance, run_id: str) -> list[str]:
 
 
 def _wait_for_second_search(home: Path, process: subprocess.Popen, timeout_s: float) -> str:
-    """Wait until one network step has succeeded and another output's Nh search is RUNNING;
-    the killed run's id. The first wait is on files (cheap); then one Dagster instance and one
-    MLflow client answer every poll, so that the polling takes little of the training's CPU."""
+    """Wait until one network step has succeeded and another output's Nh search is RUNNING,
+    begun under 1.5 s ago (`_fresh_searches`); the killed run's id. The first wait is on
+    files (cheap); then one Dagster instance and one MLflow client answer every poll, so that
+    the polling takes little of the training's CPU."""
     deadline = time.monotonic() + timeout_s
 
     def alive() -> None:
@@ -94,8 +109,7 @@ def _wait_for_second_search(home: Path, process: subprocess.Popen, timeout_s: fl
         while True:
             alive()
             done = {step.removeprefix("network_") for step in _succeeded(instance, run.run_id)}
-            searches = _searches(home, client)
-            if done and any(o not in done and "RUNNING" in s for o, s in searches.items()):
+            if done and _fresh_searches(home, client, 1.5) - done:
                 return run.run_id
             time.sleep(0.1)
 

@@ -64,15 +64,14 @@ def test_the_paper_profile_is_the_papers_search_for_every_output():
 
 def test_the_dynamic_profile_uses_its_value_search_per_output():
     """`dynamic` trains each value output with its own trainer, epochs and Nh grid at paper
-    scale; CDi keeps the paper's trainer and the scale's search; the structured outputs (the
-    lateral ones, CL and Cm) keep their structured search; a smoke run keeps its smaller grid."""
+    scale; CDi keeps the paper's trainer and the paper scale's Nh grid and repeats, with three of
+    its ten retrains; the structured outputs (the lateral ones, CL and Cm) keep their structured
+    search; a smoke run keeps its smaller grid."""
     policy = training_profile("dynamic")
     assert dict(policy.value_search) == dict(DYNAMIC_VALUE_SEARCH)
-    assert set(policy.value_search) == (
-        set(OUTPUT_SOURCES) - {"CDi"} - set(policy.structured_outputs)
-    )
+    assert set(policy.value_search) == set(OUTPUT_SOURCES) - set(policy.structured_outputs)
     assert {o for o, v in policy.value_search.items() if v.algorithm == "lm"} == (
-        set(policy.value_search) - {"thrust"}
+        set(policy.value_search) - {"thrust", "CDi"}
     )
     assert policy.algorithm("thrust") == "br" and policy.epochs("thrust", 3000) == 3000
     assert policy.epochs("sfc", 3000) == 1000 and policy.epochs("Ixx", 3000) == 100
@@ -87,7 +86,9 @@ def test_the_dynamic_profile_uses_its_value_search_per_output():
     for output in ("CDi",):
         assert policy.algorithm(output) == PAPER_TRAINING_POLICY.algorithm(output)
         assert policy.epochs(output, 3000) == PAPER_TRAINING_POLICY.epochs(output, 3000)
-        assert policy.search(output, PAPER_SCALE) is None
+        paper_grid = SearchBudget(nh_start=4, nh_step=4, nh_max=40, repeats=3, retrains=3)
+        assert policy.search(output, PAPER_SCALE) == paper_grid
+        assert PAPER_TRAINING_POLICY.search(output, PAPER_SCALE) is None
     for output in policy.structured_outputs:
         assert policy.search(output, PAPER_SCALE) == policy.structured_search
 

@@ -241,3 +241,40 @@ def test_the_forkserver_opens_and_closes_an_existing_instance_and_never_raises(
     (broken / "dagster.yaml").write_text("storage:\n  no_such_storage: {}\n")
     monkeypatch.setenv("DAGSTER_HOME", str(broken))
     assert step_preload.open_and_close_instance() is False
+
+
+def test_the_steps_the_studies_wait_on_start_before_the_tail_steps_they_do_not():
+    """After the dynamic model, the longest chain is validation -> calibrated error model ->
+    study setups -> the three ~33 s studies: every step of that chain starts before any tail
+    step the studies do not wait on, and the studies before those too (checks start last)."""
+    from dagster import AssetKey
+
+    from vehicle_assets.definitions import defs
+
+    graph = defs.resolve_asset_graph()
+
+    def priority(key: AssetKey) -> int:
+        tags = defs.resolve_assets_def(key).op.tags
+        return int(tags.get(concurrency.PRIORITY_TAG, 0))
+
+    def ancestors(key: AssetKey) -> set[AssetKey]:
+        found, stack = set(), [key]
+        while stack:
+            for parent in graph.get(stack.pop()).parent_keys:
+                if parent not in found:
+                    found.add(parent)
+                    stack.append(parent)
+        return found
+
+    model = AssetKey("parametric_dynamic_model")
+    tail = {k for k in graph.get_all_asset_keys() if model in ancestors(k)}
+    names = ("handling_quality_report", "level1_probability_maps", "tail_sizing_study")
+    studies = {AssetKey(name) for name in names}
+    assert studies <= tail
+    chain = set().union(*(ancestors(s) for s in studies)) & tail
+    others = tail - chain - studies
+    assert {AssetKey("dynamic_model_validation"), AssetKey("baseline_study_setups")} <= chain
+    assert AssetKey("baseline_doublet_responses") in others
+    assert min(map(priority, chain)) > max(map(priority, studies))
+    assert min(map(priority, studies)) > max(map(priority, others))
+    assert max(map(priority, others)) > concurrency.CHECK_PRIORITY

@@ -7,8 +7,9 @@ Two named policies (`TRAINING_PROFILES`): `paper`, the paper's configuration (va
 its Nh search), kept so that its NN-against-RSE comparison and figures can be regenerated; and
 `dynamic`, the default, whose lateral coefficients are structured metamodels of their
 stability and control derivatives (metamodels.structured), fitted by Levenberg-Marquardt, and
-whose other value networks (engine deck, CDf, masses; not CL, Cm, CDi) get a cheaper search of
-their own (`ValueSearch`), chosen on the paper-scale training sets (benchmarks/training_budget.py).
+whose other value networks (engine deck, CDf, masses, CDi) get a cheaper search of their own
+(`ValueSearch`), chosen on the paper-scale training sets (benchmarks/training_budget.py; CDi
+keeps the paper's search but three of its ten retrains).
 """
 
 from __future__ import annotations
@@ -184,10 +185,13 @@ _LM_GRID = SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3)
 DYNAMIC_VALUE_SEARCH: Mapping[str, ValueSearch] = MappingProxyType(
     {
         "sfc": ValueSearch(
-            "lm", SearchBudget(nh_start=16, nh_step=8, nh_max=32, repeats=1, retrains=3), 1000
+            "lm", SearchBudget(nh_start=16, nh_step=8, nh_max=32, repeats=1, retrains=2), 1000
         ),
         "thrust": ValueSearch(
-            "br", SearchBudget(nh_start=16, nh_step=4, nh_max=24, repeats=1, retrains=3)
+            "br", SearchBudget(nh_start=16, nh_step=4, nh_max=24, repeats=1, retrains=2)
+        ),
+        "CDi": ValueSearch(
+            "scg", SearchBudget(nh_start=4, nh_step=4, nh_max=40, repeats=3, retrains=3)
         ),
         "CDf": ValueSearch("lm", _LM_GRID, epochs=150),
         "empty_weight": ValueSearch(
@@ -200,18 +204,22 @@ DYNAMIC_VALUE_SEARCH: Mapping[str, ValueSearch] = MappingProxyType(
     }
 )
 """The dynamic profile's value outputs' trainer and search at paper scale (every output but the
-structured CY, Cl, Cn and CL, Cm and CDi, which keep the paper's): one training per Nh and three
-retrains; trainlm over Nh 8, 16, 24 (empty_weight: 8, 16) with 100 (masses) or 150 (CDf)
-epochs; sfc by trainlm over Nh 16, 24, 32 at 1,000 epochs (300 left it at 1.7x the paper's trainbr
-error); thrust by the paper's trainbr at 3,000 epochs over Nh 16, 20, 24 (trainlm, even at 1,000
-epochs, stayed at 1.6x). Chosen per output by
-benchmarks/training_budget.py on the paper-scale training sets: validation R >= 0.999 where the
-paper's champion had it and validation MAE at most 1.10x the champion's, then the fastest (times
-within 25 % counted as equal, the lowest MAE of those). CDi keeps the paper's SCG search: its
-trainlm network (150 epochs, validation MAE 1.08x the champion's) met that rule but moved the
-cruise phugoid (damping error median 0.0045 -> 0.013, Level agreement 80 -> 58 % of 60 fresh
-designs in dynamic_model_validation); with the paper's CDi and the others as here, both were as
-the paper's search gave them."""
+structured CY, Cl, Cn and CL, Cm): one training per Nh and three retrains; trainlm over Nh 8, 16,
+24 (empty_weight: 8, 16) with 100 (masses) or 150 (CDf) epochs; sfc by trainlm over Nh 16, 24, 32
+at 1,000 epochs (300 left it at 1.7x the paper's trainbr error); thrust by the paper's trainbr at
+3,000 epochs over Nh 16, 20, 24 (trainlm, even at 1,000 epochs, stayed at 1.6x). Chosen per
+output by benchmarks/training_budget.py on the paper-scale training sets: validation R >= 0.999
+where the paper's champion had it and validation MAE at most 1.10x the champion's, then the
+fastest (times within 25 % counted as equal, the lowest MAE of those). CDi keeps the paper's SCG
+search (Nh 4 to 40, three trainings per Nh, 3,000 epochs): its trainlm network (150 epochs,
+validation MAE 1.08x the champion's) met that rule but moved the cruise phugoid (damping error
+median 0.0045 -> 0.013, Level agreement 80 -> 58 % of 60 fresh designs in
+dynamic_model_validation). Only the retrains are fewer than the paper's: three for CDi (of ten)
+and two for thrust and sfc (of three). A retrain's seed depends on its index only, so the first
+retrains are the same networks either way; in a paper-scale rebuild (the `after2` state of
+benchmarks/full_rebuild.py) the best of CDi's first three retrains was the best of its ten, and
+the best of thrust's and of sfc's first two the best of their three, while the retrains took 56,
+74 and 27 s of those outputs' 103, 95 and 38 s."""
 
 DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     name="dynamic",
@@ -232,7 +240,8 @@ with it varied as Table 1 varies it and unseen, both networks miss by 20-70 % on
 get the sign wrong near neutral directional stability); CL and Cm structured too, as a base
 term at elevator = q = 0 (its own grid, Nh 8 to 40) plus their elevator and pitch-rate
 derivatives (the lattice is linear in both; the trim elevator and the phugoid depend on them);
-the value outputs but CDi by `DYNAMIC_VALUE_SEARCH`; CDi as the paper. Measured on the
+the value outputs by `DYNAMIC_VALUE_SEARCH` (CDi by the paper's search, with three
+retrains of its ten). Measured on the
 paper-scale training sets: Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for
 the slope of the value network. The structured terms' three retrains run in float32, as their
 search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh 22-23, 300 trainlm epochs, one

@@ -33,6 +33,7 @@ START_METHODS = ("forkserver", "spawn")
 PRELOAD_MODULES = (
     "vehicle_assets.definitions",
     "torch",
+    "torch._dynamo",
     "mlflow",
     "mlflow.pyfunc",
     "vehicle_assets.orchestration.tracked_training",
@@ -47,7 +48,9 @@ PRELOAD_MODULES = (
 """What the multiprocess executor's forkserver imports once, before it forks a process per step:
 the code location and the heavy libraries its steps use (torch, MLflow, Aviary, chaospy,
 matplotlib), and last `step_preload`, which opens and closes the run's Dagster instance so that
-its storage modules are loaded too (1.2 s of each forked step's start before). A spawned step
+its storage modules are loaded too (1.2 s of each forked step's start before). torch._dynamo is
+named because torch.func's jacrev, which every trim and linearisation calls, imports it on its
+first call: 1.2-2.2 s of each dynamics and report step before. A spawned step
 process paid 7-9 s to start Python, import these and load the definitions (paper scale, quiet
 2-core machine), against about a second of work for most of the ~110 steps of a rebuild.
 Importing them starts no threads and leaves no connection open, so forking after it is safe;
@@ -91,6 +94,16 @@ CHECK_PRIORITY = -10
 """Asset checks take well under a second: they wait until no training is ready to start."""
 
 
+VALIDATION_CHAIN_PRIORITY = 5
+"""dynamic_model_validation, the error models and the study setups: the three studies (the
+longest steps after the networks, about 33 s each) wait on them, so they start before the other
+dynamics steps once the dynamic model is ready (it took them 20 s later before)."""
+STUDY_PRIORITY = 3
+"""The three studies (handling_quality_report, level1_probability_maps, tail_sizing_study) start
+before the short dynamics steps (doublets, baseline and sweep handling qualities), which fill the
+other slot."""
+
+
 def priority_tags(priority: int) -> dict[str, str]:
     """The op tags that give a step its start priority (higher starts first; untagged 0)."""
     return {PRIORITY_TAG: str(priority)}
@@ -99,6 +112,11 @@ def priority_tags(priority: int) -> dict[str, str]:
 AERO_TAGS = priority_tags(AERO_PRIORITY)
 """The aerodynamic cases' and runs' op tags: they start first (the longest trainings wait on
 them)."""
+VALIDATION_CHAIN_TAGS = priority_tags(VALIDATION_CHAIN_PRIORITY)
+"""The op tags of dynamic_model_validation, calibrated_error_model, error_models and
+baseline_study_setups."""
+STUDY_TAGS = priority_tags(STUDY_PRIORITY)
+"""The op tags of the three studies."""
 CHECK_TAGS = priority_tags(CHECK_PRIORITY)
 """Every asset check's op tags: checks start last."""
 

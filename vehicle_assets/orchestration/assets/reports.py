@@ -28,6 +28,7 @@ from vehicle_assets.metamodels.error_model import (
     split_conformal,
 )
 from vehicle_assets.orchestration.aircraft import AircraftResource
+from vehicle_assets.orchestration.concurrency import STUDY_TAGS, VALIDATION_CHAIN_TAGS
 from vehicle_assets.orchestration.plots import markdown_image, markdown_table
 from vehicle_assets.orchestration.registry import (
     load_ensemble,
@@ -50,6 +51,7 @@ ENSEMBLE_OUTPUTS = ("CL", "Cm", "CY", "Cl", "Cn")
 
 @asset(
     group_name="reports",
+    op_tags=VALIDATION_CHAIN_TAGS,
     ins={
         **{f"training_set_{o}": AssetIn(f"training_set_{o}") for o in OUTPUT_SOURCES},
         **{f"network_{o}": AssetIn(f"network_{o}") for o in OUTPUT_SOURCES},
@@ -137,7 +139,7 @@ def _log_calibration(mlflow: MLflowTracking, coverage: pd.DataFrame, intervals, 
     return run_id
 
 
-@asset(group_name="reports")
+@asset(group_name="reports", op_tags=VALIDATION_CHAIN_TAGS)
 def calibrated_error_model(
     context: AssetExecutionContext, mlflow: MLflowTracking, dynamic_model_validation: pd.DataFrame
 ) -> dict:
@@ -175,7 +177,7 @@ def calibrated_error_model(
     }
 
 
-@asset(group_name="reports")
+@asset(group_name="reports", op_tags=VALIDATION_CHAIN_TAGS)
 def baseline_study_setups(
     context: AssetExecutionContext,
     aircraft: AircraftResource,
@@ -226,7 +228,7 @@ def _study_setups(stored: dict) -> dict:
     return {name: StudySetup.from_dict(setup) for name, setup in stored.items()}
 
 
-@asset(group_name="reports")
+@asset(group_name="reports", op_tags=STUDY_TAGS)
 def handling_quality_report(
     context: AssetExecutionContext,
     aircraft: AircraftResource,
@@ -310,7 +312,7 @@ def handling_quality_report(
     return pd.concat(samples, ignore_index=True)
 
 
-@asset(group_name="reports")
+@asset(group_name="reports", op_tags=STUDY_TAGS)
 def level1_probability_maps(
     context: AssetExecutionContext,
     aircraft: AircraftResource,
@@ -349,7 +351,7 @@ def level1_probability_maps(
     return pd.concat(frames, ignore_index=True)
 
 
-@asset(group_name="reports")
+@asset(group_name="reports", op_tags=STUDY_TAGS)
 def tail_sizing_study(
     context: AssetExecutionContext,
     aircraft: AircraftResource,

@@ -19,6 +19,7 @@ from dagster import AssetExecutionContext, Config, MetadataValue, asset
 
 from vehicle_assets import design_space
 from vehicle_assets.orchestration.aircraft import AircraftResource
+from vehicle_assets.orchestration.concurrency import VALIDATION_CHAIN_TAGS
 from vehicle_assets.orchestration.plots import markdown_image, png_bytes
 from vehicle_assets.orchestration.registry import load_recorded_networks, registered_name
 from vehicle_assets.orchestration.resources import (
@@ -230,7 +231,7 @@ def _markdown(summary: Mapping[str, dict]) -> str:
     return "\n\n".join(parts)
 
 
-@asset(group_name="dynamics")
+@asset(group_name="dynamics", op_tags=VALIDATION_CHAIN_TAGS)
 def dynamic_model_validation(
     context: AssetExecutionContext,
     aircraft: AircraftResource,

@@ -278,3 +278,27 @@ def test_the_steps_the_studies_wait_on_start_before_the_tail_steps_they_do_not()
     assert min(map(priority, chain)) > max(map(priority, studies))
     assert min(map(priority, studies)) > max(map(priority, others))
     assert max(map(priority, others)) > concurrency.CHECK_PRIORITY
+
+
+def test_every_case_and_run_starts_before_any_training():
+    """The trainings wait on the runs; a run left to start after the trainings (the sizing runs,
+    44 s at paper scale) holds its networks back to the end of the network phase. The
+    aerodynamic runs start first: the longest trainings wait on them."""
+    from dagster import AssetKey
+
+    from vehicle_assets.definitions import defs
+
+    graph = defs.resolve_asset_graph()
+
+    def priority(key: AssetKey) -> int:
+        return int(defs.resolve_assets_def(key).op.tags.get(concurrency.PRIORITY_TAG, 0))
+
+    groups: dict[str, set[AssetKey]] = {}
+    for key in graph.get_all_asset_keys():
+        groups.setdefault(graph.get(key).group_name, set()).add(key)
+    runs = groups["design"] | groups["disciplines"]
+    networks = {k for k in groups["metamodels"] if k.path[-1].startswith("network_")}
+    assert len(networks) == 17 and AssetKey("sizing_runs") in runs
+    assert min(map(priority, runs)) > max(map(priority, networks))
+    aero = {k for k in runs if "aero" in k.path[-1]}
+    assert len(aero) == 4 and min(map(priority, aero)) > max(map(priority, runs - aero))

@@ -90,6 +90,12 @@ the longest trainings start first (longest processing time first); Dagster start
 in plan order otherwise, which left the 5-minute lateral trainings queued behind checks and
 response surfaces."""
 AERO_PRIORITY = 50
+DISCIPLINE_PRIORITY = 45
+"""The other disciplines' cases and runs (friction, sizing, engine deck, propulsion): after the
+aerodynamic ones, before any training. Untagged, the sizing runs (44 s at paper scale) started
+only once every other network had started, 416 s into the rebuild, and the eight mass networks
+waited on them: one slot ran nothing but the sizing runs for about 20 s at the end of the
+network phase."""
 CHECK_PRIORITY = -10
 """Asset checks take well under a second: they wait until no training is ready to start."""
 
@@ -117,6 +123,8 @@ VALIDATION_CHAIN_TAGS = priority_tags(VALIDATION_CHAIN_PRIORITY)
 baseline_study_setups."""
 STUDY_TAGS = priority_tags(STUDY_PRIORITY)
 """The op tags of the three studies."""
+DISCIPLINE_TAGS = priority_tags(DISCIPLINE_PRIORITY)
+"""The op tags of the non-aerodynamic cases and runs."""
 CHECK_TAGS = priority_tags(CHECK_PRIORITY)
 """Every asset check's op tags: checks start last."""
 

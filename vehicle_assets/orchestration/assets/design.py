@@ -5,7 +5,7 @@ from dagster import AssetExecutionContext, asset
 
 from vehicle_assets import design_space
 from vehicle_assets.orchestration.aircraft import AircraftResource
-from vehicle_assets.orchestration.concurrency import AERO_TAGS
+from vehicle_assets.orchestration.concurrency import AERO_TAGS, DISCIPLINE_TAGS
 from vehicle_assets.orchestration.resources import ScaleResource, TrainingResource
 from vehicle_assets.orchestration.seeds import CASE_SEEDS
 from vehicle_assets.physics.propulsion import airplane_deck
@@ -51,7 +51,7 @@ def lateral_aero_cases(
     return _cases(context, aircraft, "lateral_aero", scale.profile().aero_cases, extra)
 
 
-@asset(group_name="design")
+@asset(group_name="design", op_tags=DISCIPLINE_TAGS)
 def friction_drag_cases(
     context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
 ) -> pd.DataFrame:
@@ -59,7 +59,7 @@ def friction_drag_cases(
     return _cases(context, aircraft, "friction_drag", scale.profile().friction_cases)
 
 
-@asset(group_name="design")
+@asset(group_name="design", op_tags=DISCIPLINE_TAGS)
 def sizing_cases(
     context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
 ) -> pd.DataFrame:
@@ -67,7 +67,7 @@ def sizing_cases(
     return _cases(context, aircraft, "sizing", scale.profile().sizing_cases)
 
 
-@asset(group_name="design")
+@asset(group_name="design", op_tags=DISCIPLINE_TAGS)
 def propulsion_cases(
     context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
 ) -> pd.DataFrame:

@@ -11,7 +11,7 @@ from vehicle_assets.metamodels.outputs import (
     VALUES_AT_ZERO,
 )
 from vehicle_assets.orchestration.aircraft import AircraftResource
-from vehicle_assets.orchestration.concurrency import AERO_TAGS
+from vehicle_assets.orchestration.concurrency import AERO_TAGS, DISCIPLINE_TAGS
 from vehicle_assets.orchestration.plots import markdown_image, scatter_figure
 from vehicle_assets.orchestration.runs import RunSummary, design_and_condition, run_in_chunks
 from vehicle_assets.physics import aero, friction, sizing
@@ -85,7 +85,7 @@ def lateral_aero_runs(
     return frame
 
 
-@asset(group_name="disciplines")
+@asset(group_name="disciplines", op_tags=DISCIPLINE_TAGS)
 def friction_drag_runs(
     context: AssetExecutionContext, aircraft: AircraftResource, friction_drag_cases: pd.DataFrame
 ) -> pd.DataFrame:
@@ -101,7 +101,7 @@ def friction_drag_runs(
     return frame
 
 
-@asset(group_name="disciplines")
+@asset(group_name="disciplines", op_tags=DISCIPLINE_TAGS)
 def sizing_runs(
     context: AssetExecutionContext, aircraft: AircraftResource, sizing_cases: pd.DataFrame
 ) -> pd.DataFrame:
@@ -121,7 +121,7 @@ def sizing_runs(
     return frame
 
 
-@asset(group_name="disciplines")
+@asset(group_name="disciplines", op_tags=DISCIPLINE_TAGS)
 def engine_deck(context: AssetExecutionContext, aircraft: AircraftResource) -> pd.DataFrame:
     """The FLOPS-derived turbofan deck shipped with NASA Aviary, as read by the project."""
     deck = airplane_deck()
@@ -137,7 +137,7 @@ def engine_deck(context: AssetExecutionContext, aircraft: AircraftResource) -> p
     return table
 
 
-@asset(group_name="disciplines")
+@asset(group_name="disciplines", op_tags=DISCIPLINE_TAGS)
 def propulsion_runs(
     context: AssetExecutionContext,
     aircraft: AircraftResource,

@@ -243,6 +243,26 @@ def test_the_forkserver_opens_and_closes_an_existing_instance_and_never_raises(
     assert step_preload.open_and_close_instance() is False
 
 
+def test_the_forkserver_freezes_the_preloaded_heap_for_its_forks():
+    """Importing step_preload, the last preload module, moves every object loaded before it to
+    the collector's permanent generation (a forked step's collections then skip the inherited
+    heap); a process that has not imported it has frozen nothing."""
+    probe = (
+        "import gc, sys; before = gc.get_freeze_count(); import vehicle_assets.definitions; "
+        "loaded = len(gc.get_objects()); "
+        "import vehicle_assets.orchestration.step_preload; "
+        "print(before, loaded, gc.get_freeze_count())"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "DAGSTER_HOME"}
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    before, loaded, frozen = map(int, out.stdout.split())
+    assert before == 0
+    assert loaded > 50_000 and frozen >= loaded
+
+
 def test_the_steps_the_studies_wait_on_start_before_the_tail_steps_they_do_not():
     """After the dynamic model, the longest chain is validation -> calibrated error model ->
     study setups -> the three ~33 s studies: every step of that chain starts before any tail

@@ -50,7 +50,8 @@ the code location and the heavy libraries its steps use (torch, MLflow, Aviary, 
 matplotlib), and last `step_preload`, which opens and closes the run's Dagster instance so that
 its storage modules are loaded too (1.2 s of each forked step's start before). torch._dynamo is
 named because torch.func's jacrev, which every trim and linearisation calls, imports it on its
-first call: 1.2-2.2 s of each dynamics and report step before. A spawned step
+first call: 1.2-2.2 s of each dynamics and report step before (its objects cost every forked
+step 0.5 s of garbage collection until step_preload froze the preloaded heap). A spawned step
 process paid 7-9 s to start Python, import these and load the definitions (paper scale, quiet
 2-core machine), against about a second of work for most of the ~110 steps of a rebuild.
 Importing them starts no threads and leaves no connection open, so forking after it is safe;
@@ -107,7 +108,8 @@ dynamics steps once the dynamic model is ready (it took them 20 s later before).
 STUDY_PRIORITY = 3
 """The three studies (handling_quality_report, level1_probability_maps, tail_sizing_study) start
 before the short dynamics steps (doublets, baseline and sweep handling qualities), which fill the
-other slot."""
+other slot; tail_sizing_study, the longest (34 s against 24-26 s, paper scale), one above the
+other two, so that the rebuild does not end on it alone."""
 
 
 def priority_tags(priority: int) -> dict[str, str]:
@@ -122,7 +124,9 @@ VALIDATION_CHAIN_TAGS = priority_tags(VALIDATION_CHAIN_PRIORITY)
 """The op tags of dynamic_model_validation, calibrated_error_model, error_models and
 baseline_study_setups."""
 STUDY_TAGS = priority_tags(STUDY_PRIORITY)
-"""The op tags of the three studies."""
+"""The op tags of handling_quality_report and level1_probability_maps."""
+LONGEST_STUDY_TAGS = priority_tags(STUDY_PRIORITY + 1)
+"""The op tags of tail_sizing_study."""
 DISCIPLINE_TAGS = priority_tags(DISCIPLINE_PRIORITY)
 """The op tags of the non-aerodynamic cases and runs."""
 CHECK_TAGS = priority_tags(CHECK_PRIORITY)

@@ -8,10 +8,14 @@ in each process (alembic, SQLAlchemy's dialects, Dagster's storage, daemon and g
 leaves those modules loaded in every fork. Closing it again before any fork leaves no connection
 to share: Dagster's SQLite and Postgres storages hold none between calls (NullPool).
 
+Last, it freezes the garbage collector's view of everything imported (`gc.freeze`, as the
+Python documentation advises before forking without exec).
+
 An optimisation only: where the instance cannot be opened here (no `$DAGSTER_HOME`, a storage
 that does not answer), nothing is opened, and each step opens it and reports any error itself.
 """
 
+import gc
 import os
 
 
@@ -31,3 +35,12 @@ def open_and_close_instance() -> bool:
 
 
 OPENED = open_and_close_instance()
+gc.freeze()
+"""Everything imported so far moves to the collector's permanent generation, so that a forked
+step's garbage collections skip it: they traversed the whole inherited heap (570,000 objects
+with torch._dynamo preloaded), and in a forked process that also copies every page it touches.
+Measured on smoke rebuilds (117 steps, this 2-core machine): from "Executing step in subprocess"
+to the step's resource initialisation took 0.67 s median with torch._dynamo preloaded, 0.15 s
+with it and this freeze, 0.10 s with neither (without it, each dynamics step imports torch._dynamo
+itself on its first jacrev, 1.2-2.2 s). Objects of this process that become garbage in a step
+are not collected in that step process: a step's process ends with its step."""

@@ -28,7 +28,11 @@ from vehicle_assets.metamodels.error_model import (
     split_conformal,
 )
 from vehicle_assets.orchestration.aircraft import AircraftResource
-from vehicle_assets.orchestration.concurrency import STUDY_TAGS, VALIDATION_CHAIN_TAGS
+from vehicle_assets.orchestration.concurrency import (
+    LONGEST_STUDY_TAGS,
+    STUDY_TAGS,
+    VALIDATION_CHAIN_TAGS,
+)
 from vehicle_assets.orchestration.plots import markdown_image, markdown_table
 from vehicle_assets.orchestration.registry import (
     load_ensemble,
@@ -351,7 +355,7 @@ def level1_probability_maps(
     return pd.concat(frames, ignore_index=True)
 
 
-@asset(group_name="reports", op_tags=STUDY_TAGS)
+@asset(group_name="reports", op_tags=LONGEST_STUDY_TAGS)
 def tail_sizing_study(
     context: AssetExecutionContext,
     aircraft: AircraftResource,

@@ -204,7 +204,8 @@ DYNAMIC_VALUE_SEARCH: Mapping[str, ValueSearch] = MappingProxyType(
     }
 )
 """The dynamic profile's value outputs' trainer and search at paper scale (every output but the
-structured CY, Cl, Cn and CL, Cm): one training per Nh and three retrains; trainlm over Nh 8, 16,
+structured CY, Cl, Cn and CL, Cm): one training per Nh and three retrains (CDi, thrust and sfc:
+below); trainlm over Nh 8, 16,
 24 (empty_weight: 8, 16) with 100 (masses) or 150 (CDf) epochs; sfc by trainlm over Nh 16, 24, 32
 at 1,000 epochs (300 left it at 1.7x the paper's trainbr error); thrust by the paper's trainbr at
 3,000 epochs over Nh 16, 20, 24 (trainlm, even at 1,000 epochs, stayed at 1.6x). Chosen per

@@ -263,19 +263,25 @@ def test_the_forkserver_freezes_the_preloaded_heap_for_its_forks():
     assert loaded > 50_000 and frozen >= loaded
 
 
+def _graph_and_priority():
+    """The code location's asset graph, and each asset's start priority (its op tag; 0
+    untagged)."""
+    from vehicle_assets.definitions import defs
+
+    def priority(key) -> int:
+        tags = defs.resolve_assets_def(key).op.tags
+        return int(tags.get(concurrency.PRIORITY_TAG, 0))
+
+    return defs.resolve_asset_graph(), priority
+
+
 def test_the_steps_the_studies_wait_on_start_before_the_tail_steps_they_do_not():
     """After the dynamic model, the longest chain is validation -> calibrated error model ->
     study setups -> the three ~33 s studies: every step of that chain starts before any tail
     step the studies do not wait on, and the studies before those too (checks start last)."""
     from dagster import AssetKey
 
-    from vehicle_assets.definitions import defs
-
-    graph = defs.resolve_asset_graph()
-
-    def priority(key: AssetKey) -> int:
-        tags = defs.resolve_assets_def(key).op.tags
-        return int(tags.get(concurrency.PRIORITY_TAG, 0))
+    graph, priority = _graph_and_priority()
 
     def ancestors(key: AssetKey) -> set[AssetKey]:
         found, stack = set(), [key]
@@ -306,13 +312,7 @@ def test_every_case_and_run_starts_before_any_training():
     aerodynamic runs start first: the longest trainings wait on them."""
     from dagster import AssetKey
 
-    from vehicle_assets.definitions import defs
-
-    graph = defs.resolve_asset_graph()
-
-    def priority(key: AssetKey) -> int:
-        return int(defs.resolve_assets_def(key).op.tags.get(concurrency.PRIORITY_TAG, 0))
-
+    graph, priority = _graph_and_priority()
     groups: dict[str, set[AssetKey]] = {}
     for key in graph.get_all_asset_keys():
         groups.setdefault(graph.get(key).group_name, set()).add(key)

@@ -55,29 +55,30 @@ def _client(home: Path):
     return MlflowClient(tracking_uri=uri, registry_uri=uri)
 
 
-def _searches(home: Path, client=None) -> dict[str, list[str]]:
-    """output -> the statuses of its nh_search runs in the state folder's MLflow store."""
-    client = client or _client(home)
+def _nh_search_runs(client, condition: str = "") -> list:
+    """The nh_search runs of the store `client` reads (none before its experiment exists),
+    narrowed by an MLflow filter `condition` if given."""
     experiment = client.get_experiment_by_name("vehicle_assets")
     if experiment is None:
-        return {}
+        return []
+    query = "tags.kind = 'nh_search'" + (f" and {condition}" if condition else "")
+    return client.search_runs([experiment.experiment_id], query)
+
+
+def _searches(home: Path, client=None) -> dict[str, list[str]]:
+    """output -> the statuses of its nh_search runs in the state folder's MLflow store."""
     found: dict[str, list[str]] = {}
-    for run in client.search_runs([experiment.experiment_id], "tags.kind = 'nh_search'"):
+    for run in _nh_search_runs(client or _client(home)):
         found.setdefault(run.data.tags["output"], []).append(run.info.status)
     return found
 
 
-def _fresh_searches(home: Path, client, within_s: float) -> set[str]:
+def _fresh_searches(client, within_s: float) -> set[str]:
     """The outputs whose nh_search run is RUNNING and began under `within_s` seconds ago: a
     search killed then is still running at the kill (a smoke search takes 2-3 s), where one seen
     RUNNING near its end may finish between the poll and the kill."""
-    experiment = client.get_experiment_by_name("vehicle_assets")
-    if experiment is None:
-        return set()
     now_ms = time.time() * 1000.0
-    runs = client.search_runs(
-        [experiment.experiment_id], "tags.kind = 'nh_search' and attributes.status = 'RUNNING'"
-    )
+    runs = _nh_search_runs(client, "attributes.status = 'RUNNING'")
     return {r.data.tags["output"] for r in runs if now_ms - r.info.start_time < within_s * 1000}
 
 
@@ -109,7 +110,7 @@ def _wait_for_second_search(home: Path, process: subprocess.Popen, timeout_s: fl
         while True:
             alive()
             done = {step.removeprefix("network_") for step in _succeeded(instance, run.run_id)}
-            if done and _fresh_searches(home, client, 1.5) - done:
+            if done and _fresh_searches(client, 1.5) - done:
                 return run.run_id
             time.sleep(0.1)
 

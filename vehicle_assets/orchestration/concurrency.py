@@ -85,11 +85,12 @@ RUN_PRIORITY: dict[str, int] = {
 training sets and response surfaces of an output by the run their targets come from, in the
 order of their training cost (paper scale, dynamic profile, quiet 2-core machine: the lateral
 structured metamodels 290-320 s each, CL, CDi, Cm and thrust 150-210 s, sfc 70 s, CDf 29 s,
-the eleven mass networks 9-15 s), and the aerodynamic cases and runs before all of them, which
-they wait on. Every downstream asset waits for all the networks, so the run ends soonest when
-the longest trainings start first (longest processing time first); Dagster starts ready steps
-in plan order otherwise, which left the 5-minute lateral trainings queued behind checks and
-response surfaces."""
+the eleven mass networks 9-15 s), and the cases and runs before all of them, which they wait
+on (the aerodynamic ones first, `AERO_PRIORITY`, then the others, `DISCIPLINE_PRIORITY`).
+Every downstream asset waits for all the networks, so the run ends soonest when the longest
+trainings start first (longest processing time first); Dagster starts ready steps in plan order
+otherwise, which left the 5-minute lateral trainings queued behind checks and response
+surfaces."""
 AERO_PRIORITY = 50
 DISCIPLINE_PRIORITY = 45
 """The other disciplines' cases and runs (friction, sizing, engine deck, propulsion): after the

@@ -35,12 +35,12 @@ def open_and_close_instance() -> bool:
 
 
 OPENED = open_and_close_instance()
+# Everything imported so far moves to the collector's permanent generation, so that a forked
+# step's garbage collections skip it: they traversed the whole inherited heap (570,000 objects
+# with torch._dynamo preloaded), and in a forked process that also copies every page they touch.
+# Measured on smoke rebuilds (117 steps, this 2-core machine): from "Executing step in
+# subprocess" to the step's resource initialisation took 0.67 s median with torch._dynamo
+# preloaded, 0.15 s with it and this freeze, 0.10 s with neither (without it, each dynamics step
+# imports torch._dynamo itself on its first jacrev, 1.2-2.2 s). Objects of this process that
+# become garbage in a step are not collected in that step process, which ends with its step.
 gc.freeze()
-"""Everything imported so far moves to the collector's permanent generation, so that a forked
-step's garbage collections skip it: they traversed the whole inherited heap (570,000 objects
-with torch._dynamo preloaded), and in a forked process that also copies every page it touches.
-Measured on smoke rebuilds (117 steps, this 2-core machine): from "Executing step in subprocess"
-to the step's resource initialisation took 0.67 s median with torch._dynamo preloaded, 0.15 s
-with it and this freeze, 0.10 s with neither (without it, each dynamics step imports torch._dynamo
-itself on its first jacrev, 1.2-2.2 s). Objects of this process that become garbage in a step
-are not collected in that step process: a step's process ends with its step."""

@@ -159,3 +159,41 @@ def test_check_frame_of_numeric_frames_is_unchanged():
     frame["vtail_span_ft"] = np.array([16, 17, 18], dtype=np.int64)
     reasons = ds.check_frame(frame, list(ds.DESIGN_VARIABLES)).tolist()
     assert reasons == ["", "wing_span_ft = 150 is outside the allowed range [100, 140] ft", ""]
+
+
+def test_flight_region_cases_lie_in_their_regions_inside_table1():
+    """The flight-region cases split evenly between the regions, each case's operating
+    variables inside its region's bounds, every case inside Table 1 (validate), the design
+    variables varied as in a Table 1 sample, case ids after any Table 1 sample's; same seed,
+    same cases."""
+    kind = "longitudinal_aero"
+    cases = ds.sample_flight_region_cases(kind, 201, seed=5)
+    assert cases["case_id"].tolist() == list(range(ds.FLIGHT_REGION_CASE_ID_START, 1_000_201))
+    first, second = cases.iloc[:101], cases.iloc[101:]
+    for part, bounds in zip((first, second), ds.FLIGHT_REGIONS[kind], strict=True):
+        for name, (low, high) in bounds.items():
+            assert part[name].between(low, high).all(), name
+    for row in cases.drop(columns="case_id").to_dict("records"):
+        ds.validate(row)
+    assert cases["wing_span_ft"].std() > 0.2 * (140.0 - 100.0) / math.sqrt(12)
+    pd.testing.assert_frame_equal(cases, ds.sample_flight_region_cases(kind, 201, seed=5))
+
+
+def test_flight_region_cases_fill_the_cruise_box_a_uniform_sample_barely_reaches():
+    """Clean cruise (flap <= 2 deg, Mach >= 0.5, alpha -2..6 deg) holds about 0.5 % of a uniform
+    Table 1 sample (2/40 x 0.4/0.9 x 8/30 = 0.6 %) and half the flight-region cases."""
+
+    def share(frame: pd.DataFrame) -> float:
+        box = (frame["flap_deg"] <= 2) & (frame["mach"] >= 0.5) & frame["alpha_deg"].between(-2, 6)
+        return float(box.mean())
+
+    uniform = ds.sample_cases("longitudinal_aero", 4000, seed=1)
+    assert share(uniform) < 0.015
+    assert share(ds.sample_flight_region_cases("longitudinal_aero", 400, seed=1)) == 0.5
+
+
+def test_flight_region_cases_refuse_a_kind_without_regions_or_too_few_cases():
+    with pytest.raises(ds.DesignSpaceError, match="'sizing' has no flight regions"):
+        ds.sample_flight_region_cases("sizing", 10)
+    with pytest.raises(ds.DesignSpaceError, match="n = 1 must be an integer of at least 2"):
+        ds.sample_flight_region_cases("longitudinal_aero", 1)

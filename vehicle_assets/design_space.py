@@ -568,6 +568,68 @@ def sample_cases(
     return frame
 
 
+FLIGHT_REGIONS: dict[str, tuple[dict[str, tuple[float, float]], ...]] = {
+    "longitudinal_aero": (
+        {
+            "mach": (0.5, 0.88),
+            "alpha_deg": (-2.0, 6.0),
+            "flap_deg": (0.0, 2.0),
+            "elevator_deg": (-8.0, 4.0),
+            "q_hat": (-0.005, 0.005),
+        },
+        {
+            "mach": (0.15, 0.35),
+            "alpha_deg": (-2.0, 10.0),
+            "flap_deg": (15.0, 40.0),
+            "elevator_deg": (-10.0, 4.0),
+            "q_hat": (-0.005, 0.005),
+        },
+    ),
+}
+"""Where trimmed flight lives inside Table 1's operating ranges, per case kind: clean cruise and
+climb (Mach 0.5-0.88, flap 0-2 deg) and flapped approach and take-off (Mach 0.15-0.35, flap
+15-40 deg), each at small alpha, elevator and pitch rate. A uniform sample of Table 1 puts about
+0.5 % of its cases in the cruise box, so a value network fitted to it spends its accuracy on the
+large flap and alpha effects and misses the cruise CDi by about a third (the trim throttle by
+0.07, issue 10); `sample_flight_region_cases` adds cases here for the outputs a training profile
+names (training_policy.TrainingPolicy.flight_region_outputs)."""
+FLIGHT_REGION_CASE_ID_START = 1_000_000
+"""The first case_id of the flight-region cases, after any Table 1 sample's ids."""
+
+
+def sample_flight_region_cases(
+    kind: str, n: int, seed: int = 0, extra: Sequence[str] = ()
+) -> pd.DataFrame:
+    """`n` cases of `kind` in its FLIGHT_REGIONS, split evenly between the regions: the design
+    variables sampled over Table 1 as in sample_cases, the operating variables inside each
+    region's bounds (clipped to the allowed ranges), case_id from FLIGHT_REGION_CASE_ID_START."""
+    regions = FLIGHT_REGIONS.get(kind)
+    if not regions:
+        raise DesignSpaceError(
+            f"case kind {kind!r} has no flight regions; known: {sorted(FLIGHT_REGIONS)}"
+        )
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < len(regions):
+        raise DesignSpaceError(
+            f"n = {n!r} must be an integer of at least {len(regions)} (one per region)"
+        )
+    counts = [n // len(regions) + (i < n % len(regions)) for i in range(len(regions))]
+    frames = []
+    for i, (bounds, count) in enumerate(zip(regions, counts, strict=True)):
+        clipped = {}
+        for name, (low, high) in bounds.items():
+            var = variable(name)
+            low, high = max(low, var.low), min(high, var.high)
+            clipped[name] = (low, high) if low < high else (var.low, var.high)
+        frame = sample_cases(kind, count, seed=seed + i, extra=extra)
+        drawn = sample(count, list(clipped), seed=seed + 100 + i, bounds=clipped)
+        for name in clipped:
+            frame[name] = drawn[name].to_numpy()
+        frames.append(frame)
+    out = pd.concat(frames, ignore_index=True)
+    out["case_id"] = FLIGHT_REGION_CASE_ID_START + np.arange(n)
+    return out
+
+
 DEFAULT_ENGINE_DECK = "turbofan_28k"
 """The engine deck of the 150-passenger transport: the FLOPS-derived deck shipped with Aviary."""
 

@@ -64,14 +64,14 @@ def test_the_paper_profile_is_the_papers_search_for_every_output():
 
 def test_the_dynamic_profile_uses_its_value_search_per_output():
     """`dynamic` trains each value output with its own trainer, epochs and Nh grid at paper
-    scale; CDi keeps the paper's trainer and the paper scale's Nh grid and repeats, with three of
-    its ten retrains; the structured outputs (the lateral ones, CL and Cm) keep their structured
-    search; a smoke run keeps its smaller grid."""
+    scale (CDi on trainlm over Nh 8 to 32, trained on the flight-region cases too); the
+    structured outputs (the lateral ones, CL and Cm) keep their structured search; a smoke run
+    keeps its smaller grid."""
     policy = training_profile("dynamic")
     assert dict(policy.value_search) == dict(DYNAMIC_VALUE_SEARCH)
     assert set(policy.value_search) == set(OUTPUT_SOURCES) - set(policy.structured_outputs)
     assert {o for o, v in policy.value_search.items() if v.algorithm == "lm"} == (
-        set(policy.value_search) - {"thrust", "CDi"}
+        set(policy.value_search) - {"thrust"}
     )
     assert policy.algorithm("thrust") == "br" and policy.epochs("thrust", 3000) == 3000
     assert policy.epochs("sfc", 3000) == 1000 and policy.epochs("Ixx", 3000) == 100
@@ -83,12 +83,10 @@ def test_the_dynamic_profile_uses_its_value_search_per_output():
         assert policy.epochs(output, 3000) == min(3000, expected)
         assert policy.epochs(output, 40) == 40
     assert {"CL", "Cm"} <= set(policy.structured_outputs)
-    for output in ("CDi",):
-        assert policy.algorithm(output) == PAPER_TRAINING_POLICY.algorithm(output)
-        assert policy.epochs(output, 3000) == PAPER_TRAINING_POLICY.epochs(output, 3000)
-        paper_grid = SearchBudget(nh_start=4, nh_step=4, nh_max=40, repeats=3, retrains=3)
-        assert policy.search(output, PAPER_SCALE) == paper_grid
-        assert PAPER_TRAINING_POLICY.search(output, PAPER_SCALE) is None
+    grid = SearchBudget(nh_start=8, nh_step=8, nh_max=32, repeats=1, retrains=3)
+    assert policy.search("CDi", PAPER_SCALE) == grid and policy.epochs("CDi", 3000) == 300
+    assert PAPER_TRAINING_POLICY.search("CDi", PAPER_SCALE) is None
+    assert PAPER_TRAINING_POLICY.algorithm("CDi") == "scg"
     for output in policy.structured_outputs:
         assert policy.search(output, PAPER_SCALE) == policy.structured_search
 
@@ -115,3 +113,16 @@ def test_only_the_dynamic_profiles_structured_terms_retrain_in_float32():
     }
     with pytest.raises(ValueError, match="structured_retrain_precision 'float16'"):
         TrainingPolicy(structured_retrain_precision="float16")
+
+
+def test_only_the_dynamic_profile_adds_flight_region_cases_and_only_cdi_trains_on_them():
+    """`dynamic` adds 30 % to the longitudinal Table 1 sample in the flight regions (1,050 at
+    the paper's 3,500 cases) and only CDi trains on them; the paper's profile adds none."""
+    policy = DYNAMIC_TRAINING_POLICY
+    assert policy.flight_region_cases("longitudinal_aero", 3500) == 1050
+    assert policy.flight_region_cases("lateral_aero", 3500) == 0
+    assert PAPER_TRAINING_POLICY.flight_region_cases("longitudinal_aero", 3500) == 0
+    assert [o for o in OUTPUT_SOURCES if policy.trains_on_flight_region(o)] == ["CDi"]
+    assert not any(PAPER_TRAINING_POLICY.trains_on_flight_region(o) for o in OUTPUT_SOURCES)
+    with pytest.raises(ValueError, match=r"flight_region_share \{'longitudinal_aero': 1.5\}"):
+        TrainingPolicy(flight_region_share={"longitudinal_aero": 1.5})

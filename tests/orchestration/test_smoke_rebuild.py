@@ -11,6 +11,7 @@ import pytest
 
 from vehicle_assets import design_space
 from vehicle_assets.metamodels.datasets import OUTPUT_SOURCES, arrays
+from vehicle_assets.metamodels.training_policy import DYNAMIC_TRAINING_POLICY
 from vehicle_assets.orchestration import registry
 from vehicle_assets.orchestration.scale import profile
 
@@ -35,7 +36,12 @@ def test_the_job_succeeds_and_every_step_ran(smoke_rebuild):
 @pytest.mark.parametrize(
     ("cases", "runs", "count"),
     [
-        ("longitudinal_aero_cases", "longitudinal_aero_runs", SMOKE.aero_cases),
+        (
+            "longitudinal_aero_cases",
+            "longitudinal_aero_runs",
+            SMOKE.aero_cases
+            + DYNAMIC_TRAINING_POLICY.flight_region_cases("longitudinal_aero", SMOKE.aero_cases),
+        ),
         ("lateral_aero_cases", "lateral_aero_runs", SMOKE.aero_cases),
         ("friction_drag_cases", "friction_drag_runs", SMOKE.friction_cases),
         ("sizing_cases", "sizing_runs", SMOKE.sizing_cases),

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from vehicle_assets.design_space import METAMODEL_INPUTS
+from vehicle_assets.design_space import FLIGHT_REGION_CASE_ID_START, METAMODEL_INPUTS
 from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, SLOPE_INPUTS, VALUES_AT_ZERO
 
 TARGET = "target"
@@ -48,13 +48,17 @@ def build_training_set(
     train: int,
     validation: int,
     inputs: Sequence[str] | None = None,
+    flight_region: bool = False,
 ) -> pd.DataFrame:
     """Inputs, target and split of one output, from the valid cases of its run, in case order;
     with the target's slopes (`slope_column`) with respect to the inputs SLOPE_INPUTS names for
     the output, from the run's derivative columns (`d<column>_d<input>`), and for the outputs
     VALUES_AT_ZERO names the target with those inputs at 0 (TARGET_AT_ZERO, from the run's
     `<column>_at_zero`). inputs: the network's
-    inputs (default METAMODEL_INPUTS[output], the paper's; a training policy may add some)."""
+    inputs (default METAMODEL_INPUTS[output], the paper's; a training policy may add some).
+    The run's flight-region cases (case_id from design_space.FLIGHT_REGION_CASE_ID_START) stay out
+    of the paper's split, which the Table 1 cases alone make: they train too where
+    `flight_region` is set, else they are marked unused; validation is always Table 1's."""
     source = OUTPUT_SOURCES[output]
     inputs = list(METAMODEL_INPUTS[output] if inputs is None else inputs)
     slope_sources = {name: f"d{source.column}_d{name}" for name in SLOPE_INPUTS.get(output, ())}
@@ -65,7 +69,11 @@ def build_training_set(
         raise TrainingSetError(f"run {source.run} lacks columns {missing} needed for {output}")
     usable = run["valid"].astype(bool) & np.isfinite(run[source.column].to_numpy(dtype=float))
     cases = run.loc[usable].sort_values("case_id") if "case_id" in run else run.loc[usable]
-    n_train, n_validation = split_counts(len(cases), train, validation)
+    ids = cases["case_id"].to_numpy() if "case_id" in cases else np.arange(len(cases))
+    in_region = ids >= FLIGHT_REGION_CASE_ID_START
+    cases = pd.concat([cases.loc[~in_region], cases.loc[in_region]])
+    table1 = int((~in_region).sum())
+    n_train, n_validation = split_counts(table1, train, validation)
     frame = cases[[*inputs]].astype(float).reset_index(drop=True)
     frame[TARGET] = cases[source.column].to_numpy(dtype=float)
     for name, column in slope_sources.items():
@@ -75,7 +83,9 @@ def build_training_set(
     frame["case_id"] = cases["case_id"].to_numpy() if "case_id" in cases else np.arange(len(cases))
     frame[SPLIT] = "unused"
     frame.loc[: n_train - 1, SPLIT] = "train"
-    frame.loc[len(frame) - n_validation :, SPLIT] = "validation"
+    frame.loc[table1 - n_validation : table1 - 1, SPLIT] = "validation"
+    if flight_region:
+        frame.loc[table1:, SPLIT] = "train"
     return frame
 
 

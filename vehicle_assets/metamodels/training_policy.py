@@ -8,8 +8,8 @@ its Nh search), kept so that its NN-against-RSE comparison and figures can be re
 `dynamic`, the default, whose lateral coefficients are structured metamodels of their
 stability and control derivatives (metamodels.structured), fitted by Levenberg-Marquardt, and
 whose other value networks (engine deck, CDf, masses, CDi) get a cheaper search of their own
-(`ValueSearch`), chosen on the paper-scale training sets (benchmarks/training_budget.py; CDi
-keeps the paper's search but three of its ten retrains).
+(`ValueSearch`), chosen on the paper-scale training sets (benchmarks/training_budget.py), CDi's
+on flight-region cases too (design_space.FLIGHT_REGIONS).
 """
 
 from __future__ import annotations
@@ -81,7 +81,10 @@ class TrainingPolicy:
     slope_weight_by_output: outputs whose value networks learn their slopes too
     (derivative-augmented loss, trainers.SlopeTargets), with the slopes' weight in the loss;
     value_search: value outputs (not structured) whose trainer, epochs and Nh search replace the
-    ones above and the scale profile's (`ValueSearch`).
+    ones above and the scale profile's (`ValueSearch`);
+    flight_region_share: per case kind, flight-region cases (design_space.FLIGHT_REGIONS) added
+    to its Table 1 sample, as a share of that sample's size; flight_region_outputs: the outputs
+    whose networks also train on them (the others' training sets keep them unused).
     """
 
     name: str = "paper"
@@ -99,8 +102,13 @@ class TrainingPolicy:
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
     extra_case_variables: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     value_search: Mapping[str, ValueSearch] = field(default_factory=dict)
+    flight_region_share: Mapping[str, float] = field(default_factory=dict)
+    flight_region_outputs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        bad = {k: v for k, v in self.flight_region_share.items() if not 0.0 <= v <= 1.0}
+        if bad:
+            raise ValueError(f"flight_region_share {bad} must lie in [0, 1]")
         if self.structured_retrain_precision not in RETRAIN_PRECISIONS:
             raise ValueError(
                 f"structured_retrain_precision {self.structured_retrain_precision!r} is not one "
@@ -131,6 +139,15 @@ class TrainingPolicy:
     def case_extras(self, kind: str) -> tuple[str, ...]:
         """Design variables `kind`'s cases vary beyond the paper's Table 1 columns."""
         return tuple(self.extra_case_variables.get(kind, ()))
+
+    def flight_region_cases(self, kind: str, table1_cases: int) -> int:
+        """How many flight-region cases `kind`'s runs add to its `table1_cases` (0: none)."""
+        share = float(self.flight_region_share.get(kind, 0.0))
+        return max(2, round(share * table1_cases)) if share > 0.0 else 0
+
+    def trains_on_flight_region(self, output: str) -> bool:
+        """Whether `output`'s networks train on its run's flight-region cases too."""
+        return output in self.flight_region_outputs
 
     def inputs(self, output: str) -> list[str]:
         """`output`'s network inputs: the paper's, plus its run's extra design variables."""
@@ -191,7 +208,7 @@ DYNAMIC_VALUE_SEARCH: Mapping[str, ValueSearch] = MappingProxyType(
             "br", SearchBudget(nh_start=16, nh_step=4, nh_max=24, repeats=1, retrains=2)
         ),
         "CDi": ValueSearch(
-            "scg", SearchBudget(nh_start=4, nh_step=4, nh_max=40, repeats=3, retrains=3)
+            "lm", SearchBudget(nh_start=8, nh_step=8, nh_max=32, repeats=1, retrains=3)
         ),
         "CDf": ValueSearch("lm", _LM_GRID, epochs=150),
         "empty_weight": ValueSearch(
@@ -204,23 +221,21 @@ DYNAMIC_VALUE_SEARCH: Mapping[str, ValueSearch] = MappingProxyType(
     }
 )
 """The dynamic profile's value outputs' trainer and search at paper scale (every output but the
-structured CY, Cl, Cn and CL, Cm): one training per Nh and three retrains (CDi, thrust and sfc:
-below); trainlm over Nh 8, 16,
-24 (empty_weight: 8, 16) with 100 (masses) or 150 (CDf) epochs; sfc by trainlm over Nh 16, 24, 32
-at 1,000 epochs (300 left it at 1.7x the paper's trainbr error); thrust by the paper's trainbr at
-3,000 epochs over Nh 16, 20, 24 (trainlm, even at 1,000 epochs, stayed at 1.6x). Chosen per
-output by benchmarks/training_budget.py on the paper-scale training sets: validation R >= 0.999
-where the paper's champion had it and validation MAE at most 1.10x the champion's, then the
-fastest (times within 25 % counted as equal, the lowest MAE of those). CDi keeps the paper's SCG
-search (Nh 4 to 40, three trainings per Nh, 3,000 epochs): its trainlm network (150 epochs,
-validation MAE 1.08x the champion's) met that rule but moved the cruise phugoid (damping error
-median 0.0045 -> 0.013, Level agreement 80 -> 58 % of 60 fresh designs in
-dynamic_model_validation). Only the retrains are fewer than the paper's: three for CDi (of ten)
-and two for thrust and sfc (of three). A retrain's seed depends on its index only, so the first
-retrains are the same networks either way; in a paper-scale rebuild (the `after2` state of
-benchmarks/full_rebuild.py) the best of CDi's first three retrains was the best of its ten, and
-the best of thrust's and of sfc's first two the best of their three, while the retrains took 56,
-74 and 27 s of those outputs' 103, 95 and 38 s."""
+structured CY, Cl, Cn and CL, Cm): one training per Nh and three retrains (thrust and sfc: two);
+trainlm over Nh 8, 16, 24 (empty_weight: 8, 16; CDi: 8 to 32 at trainlm's 300 epochs) with 100
+(masses) or 150 (CDf) epochs; sfc by trainlm over Nh 16, 24, 32 at 1,000 epochs (300 left it at
+1.7x the paper's trainbr error); thrust by the paper's trainbr at 3,000 epochs over Nh 16, 20, 24
+(trainlm, even at 1,000 epochs, stayed at 1.6x). Chosen per output by
+benchmarks/training_budget.py on the paper-scale training sets: validation R >= 0.999 where the
+paper's champion had it and validation MAE at most 1.10x the champion's, then the fastest (times
+within 25 % counted as equal, the lowest MAE of those). CDi trains on the flight-region cases too
+(`DYNAMIC_TRAINING_POLICY.flight_region_outputs`): on a uniform Table 1 sample its SCG network
+(the paper's search) missed the lattice's cruise CDi by +0.0024 median (a third of it; the trim
+throttle then by 0.07) and its cruise phugoid damping, Level agreement and trim throttle moved
+from one rebuild to the next (80 % and 44 % phugoid Level agreement in two). A retrain's seed
+depends on its index only, so the first retrains are the same networks either way; in a
+paper-scale rebuild the best of thrust's and of sfc's first two retrains was the best of their
+three."""
 
 DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     name="dynamic",
@@ -230,6 +245,8 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     structured_retrain_precision="float32",
     extra_case_variables={"lateral_aero": ("vtail_position",)},
     value_search=DYNAMIC_VALUE_SEARCH,
+    flight_region_share={"longitudinal_aero": 0.3},
+    flight_region_outputs=("CDi",),
 )
 """The default: the lateral coefficients as structured metamodels of their stability and control
 derivatives (the dutch roll, roll and spiral modes depend on those, not on the values), each
@@ -241,8 +258,9 @@ with it varied as Table 1 varies it and unseen, both networks miss by 20-70 % on
 get the sign wrong near neutral directional stability); CL and Cm structured too, as a base
 term at elevator = q = 0 (its own grid, Nh 8 to 40) plus their elevator and pitch-rate
 derivatives (the lattice is linear in both; the trim elevator and the phugoid depend on them);
-the value outputs by `DYNAMIC_VALUE_SEARCH` (CDi by the paper's search, with three
-retrains of its ten). Measured on the
+the value outputs by `DYNAMIC_VALUE_SEARCH`; 30 % more longitudinal cases, in the flight regions
+where trimmed flight lives (design_space.FLIGHT_REGIONS), which CDi trains on as well (its cruise
+value sets the trim throttle and the phugoid's damping). Measured on the
 paper-scale training sets: Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for
 the slope of the value network. The structured terms' three retrains run in float32, as their
 search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh 22-23, 300 trainlm epochs, one

@@ -62,7 +62,7 @@ def scale_name(home: str | Path | None = None) -> str:
     from vehicle_assets.orchestration.scale import PROFILES
 
     cases = {
-        "aero_cases": len(load_asset("longitudinal_aero_cases", home)),
+        "aero_cases": len(load_asset("lateral_aero_cases", home)),
         "sizing_cases": len(load_asset("sizing_cases", home)),
     }
     for name, profile in PROFILES.items():

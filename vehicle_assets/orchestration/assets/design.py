@@ -32,10 +32,23 @@ def _cases(
 
 @asset(group_name="design", op_tags=AERO_TAGS)
 def longitudinal_aero_cases(
-    context: AssetExecutionContext, aircraft: AircraftResource, scale: ScaleResource
+    context: AssetExecutionContext,
+    aircraft: AircraftResource,
+    scale: ScaleResource,
+    training: TrainingResource,
 ) -> pd.DataFrame:
-    """Random configurations and conditions for CL, CDi and Cm (Table 1's 14 variables + q_hat)."""
-    return _cases(context, aircraft, "longitudinal_aero", scale.profile().aero_cases)
+    """Random configurations and conditions for CL, CDi and Cm (Table 1's 14 variables + q_hat),
+    then the flight-region cases the training profile adds (design_space.FLIGHT_REGIONS)."""
+    kind, n = "longitudinal_aero", scale.profile().aero_cases
+    frame = _cases(context, aircraft, kind, n)
+    extra = training.policy().flight_region_cases(kind, n)
+    if extra:
+        region = design_space.sample_flight_region_cases(kind, extra, seed=CASE_SEEDS[kind] + 1)
+        frame = pd.concat([frame, region], ignore_index=True)
+    context.add_output_metadata(
+        {"cases": len(frame), "table1_cases": n, "flight_region_cases": extra}
+    )
+    return frame
 
 
 @asset(group_name="design", op_tags=AERO_TAGS)

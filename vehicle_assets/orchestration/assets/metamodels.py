@@ -62,8 +62,14 @@ def _training_set_asset(output: str) -> AssetsDefinition:
     ):
         usable = int(run["valid"].astype(bool).sum())
         train, validation = split_sizes(output, scale.profile(), usable)
+        policy = training.policy()
         frame = build_training_set(
-            output, run, train, validation, inputs=training.policy().inputs(output)
+            output,
+            run,
+            train,
+            validation,
+            inputs=policy.inputs(output),
+            flight_region=policy.trains_on_flight_region(output),
         )
         counts = frame[SPLIT].value_counts().to_dict()
         context.add_output_metadata(

@@ -591,8 +591,9 @@ climb (Mach 0.5-0.88, flap 0-2 deg) and flapped approach and take-off (Mach 0.15
 15-40 deg), each at small alpha, elevator and pitch rate. A uniform sample of Table 1 puts about
 0.5 % of its cases in the cruise box, so a value network fitted to it spends its accuracy on the
 large flap and alpha effects and misses the cruise CDi by about a third (the trim throttle by
-0.07, issue 10); `sample_flight_region_cases` adds cases here for the outputs a training profile
-names (training_policy.TrainingPolicy.flight_region_outputs)."""
+0.07, issue 10) and the cruise Cm by enough to move the trim elevator by 1 deg;
+`sample_flight_region_cases` adds cases here for the outputs a training profile names
+(training_policy.TrainingPolicy.flight_region_outputs)."""
 FLIGHT_REGION_CASE_ID_START = 1_000_000
 """The first case_id of the flight-region cases, after any Table 1 sample's ids."""
 

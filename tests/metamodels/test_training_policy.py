@@ -117,12 +117,13 @@ def test_only_the_dynamic_profiles_structured_terms_retrain_in_float32():
 
 def test_only_the_dynamic_profile_adds_flight_region_cases_and_only_cdi_trains_on_them():
     """`dynamic` adds 30 % to the longitudinal Table 1 sample in the flight regions (1,050 at
-    the paper's 3,500 cases) and only CDi trains on them; the paper's profile adds none."""
+    the paper's 3,500 cases) and only the longitudinal outputs train on them; the paper's
+    profile adds none."""
     policy = DYNAMIC_TRAINING_POLICY
     assert policy.flight_region_cases("longitudinal_aero", 3500) == 1050
     assert policy.flight_region_cases("lateral_aero", 3500) == 0
     assert PAPER_TRAINING_POLICY.flight_region_cases("longitudinal_aero", 3500) == 0
-    assert [o for o in OUTPUT_SOURCES if policy.trains_on_flight_region(o)] == ["CDi"]
+    assert [o for o in OUTPUT_SOURCES if policy.trains_on_flight_region(o)] == ["CL", "CDi", "Cm"]
     assert not any(PAPER_TRAINING_POLICY.trains_on_flight_region(o) for o in OUTPUT_SOURCES)
     with pytest.raises(ValueError, match=r"flight_region_share \{'longitudinal_aero': 1.5\}"):
         TrainingPolicy(flight_region_share={"longitudinal_aero": 1.5})

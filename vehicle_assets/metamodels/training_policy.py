@@ -246,7 +246,7 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     extra_case_variables={"lateral_aero": ("vtail_position",)},
     value_search=DYNAMIC_VALUE_SEARCH,
     flight_region_share={"longitudinal_aero": 0.3},
-    flight_region_outputs=("CDi",),
+    flight_region_outputs=("CDi", "CL", "Cm"),
 )
 """The default: the lateral coefficients as structured metamodels of their stability and control
 derivatives (the dutch roll, roll and spiral modes depend on those, not on the values), each
@@ -259,8 +259,9 @@ get the sign wrong near neutral directional stability); CL and Cm structured too
 term at elevator = q = 0 (its own grid, Nh 8 to 40) plus their elevator and pitch-rate
 derivatives (the lattice is linear in both; the trim elevator and the phugoid depend on them);
 the value outputs by `DYNAMIC_VALUE_SEARCH`; 30 % more longitudinal cases, in the flight regions
-where trimmed flight lives (design_space.FLIGHT_REGIONS), which CDi trains on as well (its cruise
-value sets the trim throttle and the phugoid's damping). Measured on the
+where trimmed flight lives (design_space.FLIGHT_REGIONS), which CDi, CL and Cm train on as well
+(CDi's cruise value sets the trim throttle and the phugoid's damping, Cm's the trim elevator).
+Measured on the
 paper-scale training sets: Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for
 the slope of the value network. The structured terms' three retrains run in float32, as their
 search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh 22-23, 300 trainlm epochs, one

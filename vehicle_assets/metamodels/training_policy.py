@@ -8,8 +8,8 @@ its Nh search), kept so that its NN-against-RSE comparison and figures can be re
 `dynamic`, the default, whose lateral coefficients are structured metamodels of their
 stability and control derivatives (metamodels.structured), fitted by Levenberg-Marquardt, and
 whose other value networks (engine deck, CDf, masses, CDi) get a cheaper search of their own
-(`ValueSearch`), chosen on the paper-scale training sets (benchmarks/training_budget.py), CDi's
-on flight-region cases too (design_space.FLIGHT_REGIONS).
+(`ValueSearch`), chosen on the paper-scale training sets (benchmarks/training_budget.py); its
+CDi, CL and Cm also train on cases drawn where trimmed flight lives (design_space.FLIGHT_REGIONS).
 """
 
 from __future__ import annotations

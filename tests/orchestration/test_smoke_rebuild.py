@@ -83,12 +83,17 @@ def test_run_checks_pass_and_network_checks_are_evaluated(smoke_rebuild):
 
 
 def test_training_sets_split_as_the_paper_without_overlap(smoke_rebuild, smoke_home):
+    """Of the Table 1 cases, the first train and the last validate; the flight-region cases
+    (CL's, design_space.FLIGHT_REGIONS) only ever train."""
     for output in ("CL", "Cn", "empty_weight", "thrust"):
         frame = _value(smoke_home, f"training_set_{output}")
-        train = frame[frame["split"] == "train"]
+        region = frame["case_id"] >= design_space.FLIGHT_REGION_CASE_ID_START
+        train = frame[(frame["split"] == "train") & ~region]
         validation = frame[frame["split"] == "validation"]
         assert set(train["case_id"]).isdisjoint(validation["case_id"])
         assert train["case_id"].max() < validation["case_id"].min()
+        assert (frame.loc[region, "split"] == "train").all()
+        assert region.any() == (output == "CL")
     aero = _value(smoke_home, "training_set_CL")
     assert (aero["split"] == "validation").sum() == SMOKE.aero_validation
 

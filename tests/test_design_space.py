@@ -1,6 +1,7 @@
 """design_space: Table 1 as data, errors that name the variable, reproducible sampling."""
 
 import csv
+import dataclasses
 import math
 from pathlib import Path
 
@@ -197,3 +198,34 @@ def test_flight_region_cases_refuse_a_kind_without_regions_or_too_few_cases():
         ds.sample_flight_region_cases("sizing", 10)
     with pytest.raises(ds.DesignSpaceError, match="n = 1 must be an integer of at least 2"):
         ds.sample_flight_region_cases("longitudinal_aero", 1)
+
+
+def _narrowed(**ranges: tuple[float, float]) -> ds.Airplane:
+    """Table 1's airplane with some operating ranges narrowed, as an aircraft config may."""
+    airplane = ds.current_airplane()
+    return dataclasses.replace(airplane, operating_ranges={**airplane.operating_ranges, **ranges})
+
+
+def test_flight_regions_clip_to_a_narrowed_range_and_skip_a_region_outside_it():
+    """An airplane that never flies above Mach 0.4 has no cruise box (0.5-0.88): every
+    flight-region case goes to the approach box, whose Mach range (0.15-0.35) it keeps; one whose
+    alpha range is -1..4 deg clips both boxes' alpha to it."""
+    kind = "longitudinal_aero"
+    with ds.configured(_narrowed(mach=(0.1, 0.4))):
+        assert len(ds.flight_region_bounds(kind)) == 1
+        cases = ds.sample_flight_region_cases(kind, 50, seed=3)
+    assert cases["mach"].between(0.15, 0.35).all()
+    assert cases["flap_deg"].between(15.0, 40.0).all()
+    with ds.configured(_narrowed(alpha_deg=(-1.0, 4.0))):
+        regions = ds.flight_region_bounds(kind)
+        cases = ds.sample_flight_region_cases(kind, 50, seed=3)
+    assert [r["alpha_deg"] for r in regions] == [(-1.0, 4.0), (-1.0, 4.0)]
+    assert cases["alpha_deg"].between(-1.0, 4.0).all()
+
+
+def test_flight_regions_refuse_an_airplane_no_region_overlaps():
+    with (
+        ds.configured(_narrowed(flap_deg=(5.0, 10.0))),
+        pytest.raises(ds.DesignSpaceError, match=r"flap_deg region \(0.0, 2.0\) against allowed"),
+    ):
+        ds.flight_region_bounds("longitudinal_aero")

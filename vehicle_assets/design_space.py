@@ -598,17 +598,47 @@ FLIGHT_REGION_CASE_ID_START = 1_000_000
 """The first case_id of the flight-region cases, after any Table 1 sample's ids."""
 
 
-def sample_flight_region_cases(
-    kind: str, n: int, seed: int = 0, extra: Sequence[str] = ()
-) -> pd.DataFrame:
-    """`n` cases of `kind` in its FLIGHT_REGIONS, split evenly between the regions: the design
-    variables sampled over Table 1 as in sample_cases, the operating variables inside each
-    region's bounds (clipped to the allowed ranges), case_id from FLIGHT_REGION_CASE_ID_START."""
+def flight_region_bounds(kind: str) -> list[dict[str, tuple[float, float]]]:
+    """`kind`'s FLIGHT_REGIONS clipped to the airplane's allowed ranges (an aircraft config may
+    narrow them), less the regions that lie outside them: a region whose bound on any variable
+    does not overlap that variable's range is left out. DesignSpaceError names the kind and
+    the variables where no region is left."""
     regions = FLIGHT_REGIONS.get(kind)
     if not regions:
         raise DesignSpaceError(
             f"case kind {kind!r} has no flight regions; known: {sorted(FLIGHT_REGIONS)}"
         )
+    kept, outside = [], []
+    for bounds in regions:
+        clipped = {}
+        for name, (low, high) in bounds.items():
+            var = variable(name)
+            clipped[name] = (max(low, var.low), min(high, var.high))
+        empty = [
+            f"{name} region {bounds[name]} against allowed [{variable(name).low}, "
+            f"{variable(name).high}]"
+            for name, (low, high) in clipped.items()
+            if not low < high
+        ]
+        if empty:
+            outside.extend(empty)
+        else:
+            kept.append(clipped)
+    if not kept:
+        raise DesignSpaceError(
+            f"no flight region of {kind!r} overlaps the airplane's ranges: {'; '.join(outside)}"
+        )
+    return kept
+
+
+def sample_flight_region_cases(
+    kind: str, n: int, seed: int = 0, extra: Sequence[str] = ()
+) -> pd.DataFrame:
+    """`n` cases of `kind` in its flight regions (`flight_region_bounds`: FLIGHT_REGIONS inside
+    the allowed ranges), split evenly between them: the design variables sampled over Table 1 as
+    in sample_cases (seed + 2 i for region i), the operating variables inside the region's bounds
+    (seed + 2 i + 1), case_id from FLIGHT_REGION_CASE_ID_START."""
+    regions = flight_region_bounds(kind)
     if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < len(regions):
         raise DesignSpaceError(
             f"n = {n!r} must be an integer of at least {len(regions)} (one per region)"
@@ -616,14 +646,9 @@ def sample_flight_region_cases(
     counts = [n // len(regions) + (i < n % len(regions)) for i in range(len(regions))]
     frames = []
     for i, (bounds, count) in enumerate(zip(regions, counts, strict=True)):
-        clipped = {}
-        for name, (low, high) in bounds.items():
-            var = variable(name)
-            low, high = max(low, var.low), min(high, var.high)
-            clipped[name] = (low, high) if low < high else (var.low, var.high)
-        frame = sample_cases(kind, count, seed=seed + i, extra=extra)
-        drawn = sample(count, list(clipped), seed=seed + 100 + i, bounds=clipped)
-        for name in clipped:
+        frame = sample_cases(kind, count, seed=seed + 2 * i, extra=extra)
+        drawn = sample(count, list(bounds), seed=seed + 2 * i + 1, bounds=bounds)
+        for name in bounds:
             frame[name] = drawn[name].to_numpy()
         frames.append(frame)
     out = pd.concat(frames, ignore_index=True)

@@ -15,7 +15,13 @@ from vehicle_assets.orchestration.assets.validation import (
     trim_markdown,
     validation_designs,
 )
-from vehicle_assets.orchestration.seeds import CASE_SEEDS, VALIDATION_SEED
+from vehicle_assets.orchestration.seeds import (
+    CASE_SEEDS,
+    FLIGHT_REGION_SEEDS,
+    SWEEP_SEED,
+    VALIDATION_SEED,
+    training_seeds,
+)
 
 
 def test_the_validation_designs_are_fresh_latin_hypercube_designs():
@@ -23,10 +29,14 @@ def test_the_validation_designs_are_fresh_latin_hypercube_designs():
     seed is refused by name; the designs are a Latin hypercube (one point per stratum of each
     variable)."""
     assert ValidationConfig().seed == VALIDATION_SEED
-    assert VALIDATION_SEED not in CASE_SEEDS.values()
-    assert DesignSweepConfig().seed != VALIDATION_SEED
+    every = [*training_seeds(), SWEEP_SEED, VALIDATION_SEED]
+    assert len(set(every)) == len(every) == len(CASE_SEEDS) + 4 + 2
+    assert DesignSweepConfig().seed == SWEEP_SEED
     with pytest.raises(ValueError, match="validation seed 404 is a training sample's"):
         validation_designs(6, CASE_SEEDS["sizing"])
+    region_operating = FLIGHT_REGION_SEEDS["longitudinal_aero"] + 1
+    with pytest.raises(ValueError, match=f"validation seed {region_operating} is a training"):
+        validation_designs(6, region_operating)
     from vehicle_assets import design_space
 
     designs = validation_designs(6, VALIDATION_SEED)

@@ -70,9 +70,8 @@ def build_training_set(
     usable = run["valid"].astype(bool) & np.isfinite(run[source.column].to_numpy(dtype=float))
     cases = run.loc[usable].sort_values("case_id") if "case_id" in run else run.loc[usable]
     ids = cases["case_id"].to_numpy() if "case_id" in cases else np.arange(len(cases))
-    in_region = ids >= FLIGHT_REGION_CASE_ID_START
-    cases = pd.concat([cases.loc[~in_region], cases.loc[in_region]])
-    table1 = int((~in_region).sum())
+    # in case order the flight-region cases (the largest ids) come after Table 1's
+    table1 = int((ids < FLIGHT_REGION_CASE_ID_START).sum())
     n_train, n_validation = split_counts(table1, train, validation)
     frame = cases[[*inputs]].astype(float).reset_index(drop=True)
     frame[TARGET] = cases[source.column].to_numpy(dtype=float)
@@ -80,7 +79,7 @@ def build_training_set(
         frame[slope_column(name)] = cases[column].to_numpy(dtype=float)
     for column in at_zero:
         frame[TARGET_AT_ZERO] = cases[column].to_numpy(dtype=float)
-    frame["case_id"] = cases["case_id"].to_numpy() if "case_id" in cases else np.arange(len(cases))
+    frame["case_id"] = ids
     frame[SPLIT] = "unused"
     frame.loc[: n_train - 1, SPLIT] = "train"
     frame.loc[table1 - n_validation : table1 - 1, SPLIT] = "validation"

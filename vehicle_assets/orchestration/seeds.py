@@ -11,6 +11,25 @@ CASE_SEEDS = {
 }
 """The random samples the training sets are drawn from, per kind of disciplinary run."""
 
+FLIGHT_REGION_SEEDS = {"longitudinal_aero": 102}
+"""The flight-region cases a training profile adds to a run (design_space.FLIGHT_REGIONS): region
+i's design variables are drawn with seed + 2 i and its operating variables with seed + 2 i + 1
+(design_space.sample_flight_region_cases), so the two regions take 102 to 105."""
+
+
+def training_seeds() -> list[int]:
+    """Every seed a training sample is drawn with: CASE_SEEDS and the flight regions' (two per
+    region)."""
+    from vehicle_assets.design_space import FLIGHT_REGIONS
+
+    regions = [
+        seed + k
+        for kind, seed in FLIGHT_REGION_SEEDS.items()
+        for k in range(2 * len(FLIGHT_REGIONS[kind]))
+    ]
+    return [*CASE_SEEDS.values(), *regions]
+
+
 SWEEP_SEED = 606
 """The design sweep's Latin hypercube (design_sweep_handling_qualities)."""
 

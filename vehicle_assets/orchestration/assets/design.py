@@ -7,7 +7,7 @@ from vehicle_assets import design_space
 from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.concurrency import AERO_TAGS, DISCIPLINE_TAGS
 from vehicle_assets.orchestration.resources import ScaleResource, TrainingResource
-from vehicle_assets.orchestration.seeds import CASE_SEEDS
+from vehicle_assets.orchestration.seeds import CASE_SEEDS, FLIGHT_REGION_SEEDS
 from vehicle_assets.physics.propulsion import airplane_deck
 
 
@@ -43,7 +43,9 @@ def longitudinal_aero_cases(
     frame = _cases(context, aircraft, kind, n)
     extra = training.policy().flight_region_cases(kind, n)
     if extra:
-        region = design_space.sample_flight_region_cases(kind, extra, seed=CASE_SEEDS[kind] + 1)
+        region = design_space.sample_flight_region_cases(
+            kind, extra, seed=FLIGHT_REGION_SEEDS[kind]
+        )
         frame = pd.concat([frame, region], ignore_index=True)
     context.add_output_metadata(
         {"cases": len(frame), "table1_cases": n, "flight_region_cases": extra}

@@ -28,7 +28,7 @@ from vehicle_assets.orchestration.resources import (
     report_run,
     retry_locked,
 )
-from vehicle_assets.orchestration.seeds import CASE_SEEDS, VALIDATION_SEED
+from vehicle_assets.orchestration.seeds import VALIDATION_SEED, training_seeds
 
 UNITS = {
     "alpha_deg": "deg",
@@ -54,11 +54,11 @@ class ValidationConfig(Config):
 
 def validation_designs(count: int, seed: int) -> pd.DataFrame:
     """`count` Latin-hypercube designs of Table 1 that no training set held: a seed that none of
-    the training samples (random, CASE_SEEDS) used."""
-    if seed in CASE_SEEDS.values():
+    the training samples (random, seeds.training_seeds) used."""
+    if seed in training_seeds():
         raise ValueError(
-            f"validation seed {seed} is a training sample's ({CASE_SEEDS}); the validation "
-            "designs must be fresh"
+            f"validation seed {seed} is a training sample's ({training_seeds()}); the "
+            "validation designs must be fresh"
         )
     return design_space.sample(count, method="lhs", seed=seed)
 

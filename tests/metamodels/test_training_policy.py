@@ -115,7 +115,7 @@ def test_only_the_dynamic_profiles_structured_terms_retrain_in_float32():
         TrainingPolicy(structured_retrain_precision="float16")
 
 
-def test_only_the_dynamic_profile_adds_flight_region_cases_and_only_cdi_trains_on_them():
+def test_only_the_dynamic_profile_adds_flight_region_cases_and_the_longitudinal_train_on_them():
     """`dynamic` adds 30 % to the longitudinal Table 1 sample in the flight regions (1,050 at
     the paper's 3,500 cases) and only the longitudinal outputs train on them; the paper's
     profile adds none."""
@@ -127,3 +127,15 @@ def test_only_the_dynamic_profile_adds_flight_region_cases_and_only_cdi_trains_o
     assert not any(PAPER_TRAINING_POLICY.trains_on_flight_region(o) for o in OUTPUT_SOURCES)
     with pytest.raises(ValueError, match=r"flight_region_share \{'longitudinal_aero': 1.5\}"):
         TrainingPolicy(flight_region_share={"longitudinal_aero": 1.5})
+
+
+def test_only_the_dynamic_profiles_cm_base_term_learns_its_slopes():
+    """Cm's base term trains on its alpha and Mach slopes in the dynamic profile (weight 0.03),
+    CL's and every paper network on values only; a weight for an output without a base term, or
+    a weight that is NaN or negative, is refused by name."""
+    weights = {o: DYNAMIC_TRAINING_POLICY.base_slope_weight(o) for o in OUTPUT_SOURCES}
+    assert {o: w for o, w in weights.items() if w} == {"Cm": 0.03}
+    assert not any(PAPER_TRAINING_POLICY.base_slope_weight(o) for o in OUTPUT_SOURCES)
+    for bad in ({"CY": 0.1}, {"Cm": float("nan")}, {"Cm": -0.1}):
+        with pytest.raises(ValueError, match=r"structured_base_slope_weight \{'C"):
+            TrainingPolicy(structured_base_slope_weight=bad)

@@ -19,6 +19,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
+from vehicle_assets.metamodels.outputs import VALUES_AT_ZERO
 from vehicle_assets.metamodels.trainers import TRAINING_ALGORITHMS
 
 ALGORITHM_BY_OUTPUT: Mapping[str, str] = MappingProxyType({"thrust": "br", "sfc": "br", "Cm": "lm"})
@@ -75,9 +76,10 @@ class TrainingPolicy:
 
     structured_outputs: outputs trained as structured metamodels (one network per derivative
     term, metamodels.structured), each term by `structured_algorithm` with `structured_search`
-    (None: the scale profile's search), the base term of CL and Cm on its alpha and Mach slopes
-    too where `structured_base_slope_weight` > 0 (their weight in its loss), over
-    `structured_base_search`'s grid (None: the terms' search);
+    (None: the scale profile's search), the base term of CL and Cm over
+    `structured_base_search`'s grid (None: the terms' search) and, for the outputs
+    `structured_base_slope_weight` names, on its alpha and Mach slopes too (their weight in its
+    loss);
     slope_weight_by_output: outputs whose value networks learn their slopes too
     (derivative-augmented loss, trainers.SlopeTargets), with the slopes' weight in the loss;
     value_search: value outputs (not structured) whose trainer, epochs and Nh search replace the
@@ -96,7 +98,7 @@ class TrainingPolicy:
     structured_outputs: tuple[str, ...] = ()
     structured_algorithm: str = "lm"
     structured_search: SearchBudget | None = None
-    structured_base_slope_weight: float = 0.0
+    structured_base_slope_weight: Mapping[str, float] = field(default_factory=dict)
     structured_base_search: SearchBudget | None = None
     structured_retrain_precision: str = "float64"
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
@@ -106,6 +108,13 @@ class TrainingPolicy:
     flight_region_outputs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        weights = self.structured_base_slope_weight
+        bad = {k: v for k, v in weights.items() if not (k in VALUES_AT_ZERO and 0.0 <= v < 1e6)}
+        if bad:
+            raise ValueError(
+                f"structured_base_slope_weight {bad}: each must name an output with a base term "
+                f"{sorted(VALUES_AT_ZERO)} and a finite weight >= 0"
+            )
         bad = {k: v for k, v in self.flight_region_share.items() if not 0.0 <= v <= 1.0}
         if bad:
             raise ValueError(f"flight_region_share {bad} must lie in [0, 1]")
@@ -156,6 +165,11 @@ class TrainingPolicy:
 
         kind = OUTPUT_SOURCES[output].run.removesuffix("_runs")
         return metamodel_inputs(output, self.case_extras(kind))
+
+    def base_slope_weight(self, output: str) -> float:
+        """The weight of the alpha and Mach slopes in the loss of `output`'s structured base term
+        (0: its values only)."""
+        return float(self.structured_base_slope_weight.get(output, 0.0))
 
     def slope_weight(self, output: str) -> float:
         """The weight of `output`'s slopes in its networks' loss (0: values only)."""
@@ -242,6 +256,7 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     structured_outputs=("CY", "Cl", "Cn", "CL", "Cm"),
     structured_search=SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3),
     structured_base_search=SearchBudget(nh_start=8, nh_step=8, nh_max=40, repeats=1, retrains=3),
+    structured_base_slope_weight={"Cm": 0.03},
     structured_retrain_precision="float32",
     extra_case_variables={"lateral_aero": ("vtail_position",)},
     value_search=DYNAMIC_VALUE_SEARCH,
@@ -260,7 +275,17 @@ term at elevator = q = 0 (its own grid, Nh 8 to 40) plus their elevator and pitc
 derivatives (the lattice is linear in both; the trim elevator and the phugoid depend on them);
 the value outputs by `DYNAMIC_VALUE_SEARCH`; 30 % more longitudinal cases, in the flight regions
 where trimmed flight lives (design_space.FLIGHT_REGIONS), which CDi, CL and Cm train on as well
-(CDi's cruise value sets the trim throttle and the phugoid's damping, Cm's the trim elevator).
+(CDi's cruise value sets the trim throttle and the phugoid's damping, Cm's the trim elevator);
+Cm's base term learns its alpha and Mach slopes too (weight 0.03): Cm by Mach, the Mach tuck
+that sets the phugoid's speed stiffness on designs of small static margin, is a slope the values
+cannot pin down (Cm changes by about 0.02 across the cruise box, three times the network's value
+MAE). On the paper-scale rebuild's training set, swapped into dynamic_model_validation at the
+champion's Nh (one retrain), weight 0.03 cut the cruise Cm-by-Mach error p90 from 0.035 to
+0.015 per unit Mach and the phugoid frequency error p90 from 31 % to 11 % (median 2.5 to 1.2 %)
+for a validation MAE of 0.0069 against 0.0066; weight 0.01 did less (13 %), 0.1 about as well
+(10 %) but missed the approach trim elevator (0.63 deg p90) at a validation MAE of 0.0074, the
+Mach slope alone did less (11 %, trim elevator 0.55 deg), and CL's base term on its slopes too
+made the phugoid (13 %) and the trim throttle worse.
 Measured on the
 paper-scale training sets: Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for
 the slope of the value network. The structured terms' three retrains run in float32, as their

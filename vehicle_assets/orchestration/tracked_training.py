@@ -403,7 +403,7 @@ def _search(
             training_set,
             seed=policy.seed,
             progress=progress,
-            base_slope_weight=policy.structured_base_slope_weight,
+            base_slope_weight=policy.base_slope_weight(output),
             base_search=_grid(policy.structured_base_search),
             **grid,
             **common,

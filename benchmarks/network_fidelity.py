@@ -12,7 +12,12 @@ Read only: the state's network summaries, its champions (through the MLflow regi
 2. `dynamics`: per condition of the validation, the median and 90th-percentile errors of every
    compared metric, the Level agreements, the spiral-sign agreement and the goals missed
    (dynamics.validation.threshold_misses).
-3. `training_s`: each network asset's search wall time.
+3. `coverage`: the `calibrated_error_model` value's held-out coverage of its 90 % intervals per
+   condition and metric, and how many lie in the issue's 80-97 % (null when not materialised).
+4. `p_level1`: the latest `handling_quality_report` materialisation's P(Level 1) per condition
+   and mode, before (uncalibrated) and after the calibrated error model, from the state's Dagster
+   event log (null when not materialised).
+5. `training_s`: each network asset's search wall time.
 """
 
 from __future__ import annotations
@@ -98,6 +103,37 @@ def dynamics() -> dict:
     return out
 
 
+def coverage() -> dict | None:
+    """The calibrated error model's held-out coverage per condition and metric."""
+    path = data_dir() / "calibrated_error_model.json"
+    if not path.exists():
+        return None
+    value = json.loads(path.read_text())
+    low, high = value["target"]
+    rows = value["coverage"]
+    return {
+        "target": [low, high],
+        "in_target": sum(low <= r["coverage"] <= high for r in rows if r["coverage"] is not None),
+        "pairs": len(rows),
+        "per_metric": {f"{r['condition']}.{r['metric']}": r["coverage"] for r in rows},
+    }
+
+
+def level1_probabilities() -> dict | None:
+    """P(Level 1) before and after calibration, from the newest report materialisation."""
+    from dagster import AssetKey, DagsterInstance
+
+    home = data_dir().parent / "dagster"
+    if not (home / "dagster.yaml").exists():
+        return None
+    with DagsterInstance.from_config(str(home)) as instance:
+        event = instance.get_latest_materialization_event(AssetKey("handling_quality_report"))
+    if event is None or event.asset_materialization is None:
+        return None
+    entry = event.asset_materialization.metadata.get("p_level1_before_after")
+    return None if entry is None else entry.value
+
+
 def training_times() -> dict:
     """Each network's search wall time, s."""
     times = {}
@@ -116,6 +152,8 @@ def main() -> None:
         "state": str(data_dir().parent),
         "values": values(args.fresh),
         "dynamics": dynamics(),
+        "coverage": coverage(),
+        "p_level1": level1_probabilities(),
         "training_s": training_times(),
         "aero_outputs": list(AERO_OUTPUTS),
     }

@@ -97,6 +97,31 @@ def test_nh_search_records_the_slope_error():
     assert 0 < result.best.info["validation_slope_error"] < 1
 
 
+def test_slopes_only_in_the_retrains_choose_nh_on_the_values():
+    """slopes_in_search=False: the search's networks are those of a values-only search (same
+    validation MAE to the last bit) and the retrains those of a search with the slopes
+    throughout (same weights), the Nh grid a single value so both retrain at the same Nh."""
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1, 1, (300, 4))
+    y, slopes = _function(X)
+    grid = dict(nh_start=6, nh_step=2, nh_max=6, repeats=2, epochs=60, retrains=2, seed=5)
+    split = (X[:240], y[:240], X[240:], y[240:])
+    targets = {"slopes": SlopeTargets((1, 2), slopes[:240]), "slopes_val": slopes[240:]}
+    values_only = nh_search(*split, **grid)
+    throughout = nh_search(*split, **grid, **targets)
+    retrains_only = nh_search(*split, **grid, **targets, slopes_in_search=False)
+
+    def search_mae(result):
+        return result.records.query("phase == 'search'")["val_mae"].to_numpy()
+
+    np.testing.assert_array_equal(search_mae(retrains_only), search_mae(values_only))
+    assert not np.array_equal(search_mae(throughout), search_mae(values_only))
+    for kept, reference in zip(retrains_only.ensemble, throughout.ensemble, strict=True):
+        for name in ("W1", "b1", "W2", "b2"):
+            np.testing.assert_array_equal(getattr(kept, name), getattr(reference, name))
+    assert retrains_only.options["slopes_in_search"] is False
+
+
 def test_bad_slope_targets_are_named():
     with pytest.raises(TrainingDataError, match="slope targets of shape"):
         SlopeTargets(columns=(0,), values=np.zeros((5, 2)))

@@ -171,6 +171,7 @@ def nh_search(
     num_threads: int | None = 1,
     slopes: SlopeTargets | None = None,
     slopes_val: np.ndarray | None = None,
+    slopes_in_search: bool = True,
     **trainer_options: float,
 ) -> NhSearchResult:
     """The paper's Nh search on (X_train, y_train), judged on (X_val, y_val); see the module doc.
@@ -182,7 +183,8 @@ def nh_search(
     slopes: derivative targets of the training cases (derivative-augmented training, see
     trainers.SlopeTargets); slopes_val (n_val, m): the validation cases' slopes, against which
     every network's slope error is recorded (`val_slope_error`: the RMS slope error over the RMS
-    slope, averaged over the slopes).
+    slope, averaged over the slopes). slopes_in_search=False: the search's networks train on the
+    values alone (the Nh is chosen on them) and only the retrains on the slopes too.
     """
     start = time.perf_counter()
     nh_start, nh_step, nh_max, repeats, retrains, block = (
@@ -240,6 +242,7 @@ def nh_search(
     )
     if slopes is not None:
         options["slope_weight"] = slopes.weight
+        options["slopes_in_search"] = bool(slopes_in_search)
     val_args = {"X_val": X_val, "y_val": y_val} if max_fail is not None else {}
 
     records: list[dict] = []
@@ -250,6 +253,7 @@ def nh_search(
         net = BatchedNetwork([h for h, _ in keys], k, x_scaling, y_scaling, precision)
         repeat_key = (lambda r: RETRAIN_KEY + r) if phase == "retrain" else (lambda r: r)
         net.initialize([seed_generator(seed, h, repeat_key(r)) for h, r in keys])
+        learns_slopes = phase == "retrain" or slopes_in_search
         result = train_batch(
             net,
             X_train,
@@ -258,7 +262,7 @@ def nh_search(
             epochs=epochs,
             max_fail=max_fail,
             num_threads=num_threads,
-            slopes=slopes,
+            slopes=slopes if learns_slopes else None,
             **val_args,
             **trainer_options,
         )

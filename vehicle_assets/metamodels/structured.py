@@ -318,6 +318,7 @@ def structured_search(
     progress: Callable[[str, dict], None] | None = None,
     base_target: str = "at_zero",
     base_slope_weight: float = 0.0,
+    base_slopes_in_search: bool = False,
     base_search: Mapping[str, Any] | None = None,
     **search: Any,
 ) -> StructuredSearchResult:
@@ -325,7 +326,10 @@ def structured_search(
     every term of `output` on its targets (the base term first where `output` has one, on
     `base_target`'s values; with base_slope_weight > 0 also on the training set's slopes of the
     base term's inputs (outputs.BASE_SLOPE_INPUTS, a derivative-augmented loss of that weight,
-    trainers.SlopeTargets); base_search: entries of `search` the base term overrides, e.g. a
+    trainers.SlopeTargets), in its retrains only unless base_slopes_in_search (its Nh is chosen
+    on the values: with the slopes in the search too, the paper-scale Cm base term's search
+    chose Nh 31 against 34 and Cm's validation MAE was 0.0081 against 0.0073, its search 551 s
+    against 459 s); base_search: entries of `search` the base term overrides, e.g. a
     wider Nh grid), the terms' networks assembled into the output's StructuredModel;
     seed(term name) gives each term's search seed."""
     import time
@@ -356,6 +360,7 @@ def structured_search(
                     tuple(inputs.index(n) for n in wrt), part["train"], base_slope_weight
                 ),
                 "slopes_val": part["validation"],
+                "slopes_in_search": base_slopes_in_search,
             }
         results[multiplier] = nh_search(
             X,

@@ -285,14 +285,13 @@ champion's Nh (one retrain), weight 0.03 cut the cruise Cm-by-Mach error p90 fro
 for a validation MAE of 0.0069 against 0.0066; weight 0.01 did less (13 %), 0.1 about as well
 (10 %) but missed the approach trim elevator (0.63 deg p90) at a validation MAE of 0.0074, the
 Mach slope alone did less (11 %, trim elevator 0.55 deg), and CL's base term on its slopes too
-made the phugoid (13 %) and the trim throttle worse.
-Measured on the
-paper-scale training sets: Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for
-the slope of the value network. The structured terms' three retrains run in float32, as their
-search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh 22-23, 300 trainlm epochs, one
-thread) the retrain took 21 s against 40 s in float64, and the best of the three reached a
-validation MAE of 5.20e-5 and 1.90e-5 against 5.41e-5 and 1.95e-5
-(benchmarks/retrain_precision.py; the weights are stored in float64 either way)."""
+made the phugoid (13 %) and the trim throttle worse. Measured on the paper-scale training sets:
+Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for the slope of the value network.
+The structured terms' three retrains run in float32, as their search does: on the paper-scale
+dCY_dbeta and dCn_dbeta terms (Nh 22-23, 300 trainlm epochs, one thread) the retrain took 21 s
+against 40 s in float64, and the best of the three reached a validation MAE of 5.20e-5 and
+1.90e-5 against 5.41e-5 and 1.95e-5 (benchmarks/retrain_precision.py; the weights are stored in
+float64 either way)."""
 
 TRAINING_PROFILES: Mapping[str, TrainingPolicy] = MappingProxyType(
     {"paper": PAPER_TRAINING_POLICY, "dynamic": DYNAMIC_TRAINING_POLICY}

@@ -324,14 +324,13 @@ def structured_search(
 ) -> StructuredSearchResult:
     """An Nh search (metamodels.nh_search, with `search`'s grid, counts, trainer and epochs) for
     every term of `output` on its targets (the base term first where `output` has one, on
-    `base_target`'s values; with base_slope_weight > 0 also on the training set's slopes of the
-    base term's inputs (outputs.BASE_SLOPE_INPUTS, a derivative-augmented loss of that weight,
-    trainers.SlopeTargets), in its retrains only unless base_slopes_in_search (its Nh is chosen
-    on the values: with the slopes in the search too, the paper-scale Cm base term's search
-    chose Nh 31 against 34 and Cm's validation MAE was 0.0081 against 0.0073, its search 551 s
-    against 459 s); base_search: entries of `search` the base term overrides, e.g. a
-    wider Nh grid), the terms' networks assembled into the output's StructuredModel;
-    seed(term name) gives each term's search seed."""
+    `base_target`'s values; with base_slope_weight > 0 also on the training set's slopes of the base
+    term's inputs (outputs.BASE_SLOPE_INPUTS, a derivative-augmented loss of that weight,
+    trainers.SlopeTargets), in its retrains only unless base_slopes_in_search (its Nh is chosen on
+    the values: with the slopes in the search too, the paper-scale Cm base term's search chose Nh 31
+    against 34 and Cm's validation MAE was 0.0081 against 0.0073); base_search: entries of `search`
+    the base term overrides, e.g. a wider Nh grid), the terms' networks assembled into the output's
+    StructuredModel; seed(term name) gives each term's search seed."""
     import time
 
     from vehicle_assets.metamodels.datasets import SPLIT, arrays, input_names, slope_column

@@ -268,30 +268,32 @@ derivatives (the dutch roll, roll and spiral modes depend on those, not on the v
 derivative's network by trainlm (300 epochs) over Nh 8, 16, 24 with the paper's stopping rule and
 three retrains; the fin's position, which the paper's Table 1 holds fixed in the lateral runs,
 varied there and an input of the lateral networks (its arm sets Cn_beta: with it at the baseline,
-the paper-scale structured Cn_beta matches the lattice's to about 1 % on fresh cruise designs;
-with it varied as Table 1 varies it and unseen, both networks miss by 20-70 % on most designs and
-get the sign wrong near neutral directional stability); CL and Cm structured too, as a base
-term at elevator = q = 0 (its own grid, Nh 8 to 40) plus their elevator and pitch-rate
-derivatives (the lattice is linear in both; the trim elevator and the phugoid depend on them);
-the value outputs by `DYNAMIC_VALUE_SEARCH`; 30 % more longitudinal cases, in the flight regions
-where trimmed flight lives (design_space.FLIGHT_REGIONS), which CDi, CL and Cm train on as well
-(CDi's cruise value sets the trim throttle and the phugoid's damping, Cm's the trim elevator);
-Cm's base term learns its alpha and Mach slopes too (weight 0.03): Cm by Mach, the Mach tuck
-that sets the phugoid's speed stiffness on designs of small static margin, is a slope the values
-cannot pin down (Cm changes by about 0.02 across the cruise box, three times the network's value
-MAE). On the paper-scale rebuild's training set, swapped into dynamic_model_validation at the
-champion's Nh (one retrain), weight 0.03 cut the cruise Cm-by-Mach error p90 from 0.035 to
-0.015 per unit Mach and the phugoid frequency error p90 from 31 % to 11 % (median 2.5 to 1.2 %)
-for a validation MAE of 0.0069 against 0.0066; weight 0.01 did less (13 %), 0.1 about as well
-(10 %) but missed the approach trim elevator (0.63 deg p90) at a validation MAE of 0.0074, the
-Mach slope alone did less (11 %, trim elevator 0.55 deg), and CL's base term on its slopes too
-made the phugoid (13 %) and the trim throttle worse. Measured on the paper-scale training sets:
-Cn_beta in symmetric flight to R 0.9998 (Nh 16) against 0.994 for the slope of the value network.
-The structured terms' three retrains run in float32, as their search does: on the paper-scale
-dCY_dbeta and dCn_dbeta terms (Nh 22-23, 300 trainlm epochs, one thread) the retrain took 21 s
-against 40 s in float64, and the best of the three reached a validation MAE of 5.20e-5 and
-1.90e-5 against 5.41e-5 and 1.95e-5 (benchmarks/retrain_precision.py; the weights are stored in
-float64 either way)."""
+the paper-scale structured Cn_beta matches the lattice's to about 1 % on fresh cruise designs; with
+it varied as Table 1 varies it and unseen, both networks miss by 20-70 % on most designs and get the
+sign wrong near neutral directional stability); CL and Cm structured too, as a base term at elevator
+= q = 0 (its own grid, Nh 8 to 40) plus their elevator and pitch-rate derivatives (the lattice is
+linear in both; the trim elevator and the phugoid depend on them); the value outputs by
+`DYNAMIC_VALUE_SEARCH`; 30 % more longitudinal cases, in the flight regions where trimmed flight
+lives (design_space.FLIGHT_REGIONS), which CDi, CL and Cm train on as well (CDi's cruise value sets
+the trim throttle and the phugoid's damping, Cm's the trim elevator); Cm's base term learns its
+alpha and Mach slopes too (weight 0.03): Cm by Mach, the Mach tuck that sets the phugoid's speed
+stiffness on designs of small static margin, is a slope the values cannot pin down (Cm changes by
+about 0.02 across the cruise box, three times the network's value MAE). On the paper-scale rebuild's
+training set, swapped into dynamic_model_validation at the champion's Nh (one retrain), weight 0.03
+cut the cruise Cm-by-Mach error p90 from 0.035 to 0.015 per unit Mach and the phugoid frequency
+error p90 from 31 % to 11 % (median 2.5 to 1.2 %) for a validation MAE of 0.0069 against 0.0066;
+weight 0.01 did less (13 %), 0.1 about as well (10 %) but missed the approach trim elevator (0.63
+deg p90) at a validation MAE of 0.0074, the Mach slope alone did less (11 %, trim elevator 0.55
+deg), and CL's base term on its slopes too made the phugoid (13 %) and the trim throttle worse. In a
+paper-scale rebuild (its Nh chosen on the values, the slopes learnt in its retrains) the phugoid
+frequency error was 1.6 % median and 8.75 % p90 against 3.3 and 9.9 % for the values alone on the
+same cases, for an approach trim elevator error p90 of 0.56 deg against 0.41 (the slopes move Cm's
+flapped low-speed values). Measured on the paper-scale training sets: Cn_beta in symmetric flight to
+R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structured terms' three
+retrains run in float32, as their search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh
+22-23, 300 trainlm epochs, one thread) the retrain took 21 s against 40 s in float64, and the best
+of the three reached a validation MAE of 5.20e-5 and 1.90e-5 against 5.41e-5 and 1.95e-5
+(benchmarks/retrain_precision.py; the weights are stored in float64 either way)."""
 
 TRAINING_PROFILES: Mapping[str, TrainingPolicy] = MappingProxyType(
     {"paper": PAPER_TRAINING_POLICY, "dynamic": DYNAMIC_TRAINING_POLICY}

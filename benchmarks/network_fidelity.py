@@ -33,7 +33,7 @@ from vehicle_assets import design_space
 from vehicle_assets.dynamics import validation
 from vehicle_assets.metamodels.outputs import AERO_OUTPUTS, OUTPUT_SOURCES
 from vehicle_assets.metamodels.training_policy import training_profile
-from vehicle_assets.orchestration.home import data_dir
+from vehicle_assets.orchestration.home import dagster_home, data_dir
 from vehicle_assets.orchestration.registry import load_version
 from vehicle_assets.physics import aero
 
@@ -123,7 +123,7 @@ def level1_probabilities() -> dict | None:
     """P(Level 1) before and after calibration, from the newest report materialisation."""
     from dagster import AssetKey, DagsterInstance
 
-    home = data_dir().parent / "dagster"
+    home = dagster_home()
     if not (home / "dagster.yaml").exists():
         return None
     with DagsterInstance.from_config(str(home)) as instance:

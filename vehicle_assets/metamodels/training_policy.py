@@ -113,7 +113,7 @@ class TrainingPolicy:
         if bad:
             raise ValueError(
                 f"structured_base_slope_weight {bad}: each must name an output with a base term "
-                f"{sorted(VALUES_AT_ZERO)} and a finite weight >= 0"
+                f"{sorted(VALUES_AT_ZERO)} and a weight in [0, 1e6)"
             )
         bad = {k: v for k, v in self.flight_region_share.items() if not 0.0 <= v <= 1.0}
         if bad:

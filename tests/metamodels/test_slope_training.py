@@ -23,9 +23,15 @@ def _network_slopes(network, X: np.ndarray, columns: list[int]) -> np.ndarray:
     return grad[:, columns].numpy()
 
 
-def test_sobolev_gradient_matches_autograd():
+SUBSET = [0, 3, 4, 11, 17, 25, 26, 29]
+"""The cases of a slope region: slopes learnt on these rows only, the values on all."""
+
+
+@pytest.mark.parametrize("rows", [None, SUBSET], ids=["every case", "a slope region"])
+def test_sobolev_gradient_matches_autograd(rows):
     """The analytic gradient of the derivative-augmented loss equals torch's autograd to 1e-12
-    (two padded networks of different hidden sizes in one batch)."""
+    (two padded networks of different hidden sizes in one batch), with slopes at every case or
+    at a subset of them (the loss then sums their slope errors and divides by all n)."""
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, (40, 4))
     y, _ = _function(X)
@@ -33,16 +39,18 @@ def test_sobolev_gradient_matches_autograd():
     theta = net.initialize([1, 2])
     xs, ys = net.scaled_data(X, y)
     columns = [1, 2]
-    targets = torch.as_tensor(rng.normal(size=(40, 2)))
+    at = slice(None) if rows is None else rows
+    targets = torch.as_tensor(rng.normal(size=(40, 2)))[at]
     weights = torch.tensor([0.7, 1.3], dtype=torch.float64)
-    loss, grad = net.sobolev_mse_and_grad(theta, xs, ys, columns, targets, weights)
+    slope_rows = None if rows is None else torch.tensor(rows)
+    loss, grad = net.sobolev_mse_and_grad(theta, xs, ys, columns, targets, weights, slope_rows)
 
     t = theta.clone().requires_grad_(True)
     W1, b1, W2, b2 = net.unpack(t)
     A = torch.tanh(torch.einsum("nk,bhk->bnh", xs, W1) + b1[:, None, :])
     e = (A @ W2[:, :, None])[..., 0] + b2[:, None] - ys
-    slopes = ((1 - A * A) * W2[:, None, :]) @ W1[:, :, columns]
-    reference = (e * e).mean(1) + ((slopes - targets) ** 2 * weights).sum(2).mean(1)
+    slopes = (((1 - A * A) * W2[:, None, :]) @ W1[:, :, columns])[:, at]
+    reference = (e * e).mean(1) + ((slopes - targets) ** 2 * weights).sum((1, 2)) / 40
     (expected,) = torch.autograd.grad(reference.sum(), t)
     assert torch.allclose(loss, reference.detach(), rtol=0, atol=1e-12)
     assert float(((grad - expected) * net.mask).abs().max()) < 1e-12
@@ -134,9 +142,11 @@ def test_bad_slope_targets_are_named():
         )
 
 
-def test_sobolev_jacobian_matches_autograd():
+@pytest.mark.parametrize("rows", [None, SUBSET], ids=["every case", "a slope region"])
+def test_sobolev_jacobian_matches_autograd(rows):
     """Levenberg-Marquardt's errors on values and slopes and their analytic Jacobian equal
-    torch's to 1e-12; their sum of squares over n is the Sobolev loss."""
+    torch's to 1e-12, with slopes at every case or at a subset; their sum of squares over n is
+    the Sobolev loss."""
     rng = np.random.default_rng(3)
     X = rng.uniform(-1, 1, (30, 4))
     y, _ = _function(X)
@@ -144,13 +154,70 @@ def test_sobolev_jacobian_matches_autograd():
     theta = net.initialize([1, 2])
     xs, ys = net.scaled_data(X, y)
     columns = [0, 2]
-    targets = torch.as_tensor(rng.normal(size=(30, 2)))
+    at = slice(None) if rows is None else rows
+    targets = torch.as_tensor(rng.normal(size=(30, 2)))[at]
     weights = torch.tensor([0.7, 1.3], dtype=torch.float64)
-    errors, jacobian = net.sobolev_errors_and_jacobian(theta, xs, ys, columns, targets, weights)
-    full = torch.autograd.functional.jacobian(
-        lambda t: net.sobolev_errors(t, xs, ys, columns, targets, weights), theta
-    )
+    slope_rows = None if rows is None else torch.tensor(rows)
+    args = (xs, ys, columns, targets, weights, slope_rows)
+    errors, jacobian = net.sobolev_errors_and_jacobian(theta, *args)
+    assert errors.shape == (2, 30 + 2 * len(targets))
+    full = torch.autograd.functional.jacobian(lambda t: net.sobolev_errors(t, *args), theta)
     expected = torch.stack([full[b, :, b, :] for b in range(2)])
     assert float(((jacobian - expected) * net.mask[:, None, :]).abs().max()) < 1e-12
-    loss, _ = net.sobolev_mse_and_grad(theta, xs, ys, columns, targets, weights)
+    loss, _ = net.sobolev_mse_and_grad(theta, *args)
     assert torch.allclose((errors * errors).sum(dim=1) / 30, loss, rtol=0, atol=1e-12)
+
+
+def test_slopes_in_a_region_are_learnt_there():
+    """Slopes given only where x0 > 0.3 (a third of the cases; the values everywhere): on fresh
+    points inside that region the small x2 slope is recovered within 3 % RMS, under half the
+    values-only network's error, and the large x1 slope within 8 % (4.3 and 4.5 % on two seeds,
+    against 2.4 and 1.6 % values-only). The same slope rows named explicitly for every case train
+    the network that no slope rows do, in SCG and in LM, to 1e-7 (the two paths sum the same
+    terms in another order, and 40 epochs grow that rounding to ~4e-9)."""
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1, 1, (400, 4))
+    y, slopes = _function(X)
+    region = np.flatnonzero(X[:, 0] > 0.3)
+    fit = dict(hidden=12, epochs=3000, seed=3)
+    in_region = fit_network(
+        X, y, **fit, slopes=SlopeTargets((1, 2), slopes[region], 1.0, rows=region)
+    )
+    values_only = fit_network(X, y, **fit)
+    X_new = rng.uniform(-0.9, 0.9, (300, 4))
+    X_new = X_new[X_new[:, 0] > 0.3]
+    _, truth = _function(X_new)
+
+    def rms_error(network) -> np.ndarray:
+        error = _network_slopes(network, X_new, [1, 2]) - truth
+        return np.sqrt((error**2).mean(axis=0)) / np.sqrt((truth**2).mean(axis=0))
+
+    learnt, plain = rms_error(in_region), rms_error(values_only)
+    assert learnt[0] < 0.08 and learnt[1] < 0.03, learnt
+    assert plain[1] > 2 * learnt[1], (plain, learnt)
+    for algorithm in ("scg", "lm"):
+        short = dict(hidden=6, epochs=40, seed=2, algorithm=algorithm)
+        implicit = fit_network(X, y, **short, slopes=SlopeTargets((1, 2), slopes, 0.3))
+        explicit = fit_network(
+            X, y, **short, slopes=SlopeTargets((1, 2), slopes, 0.3, rows=np.arange(400))
+        )
+        for name in ("W1", "b1", "W2", "b2"):
+            np.testing.assert_allclose(
+                getattr(explicit, name), getattr(implicit, name), rtol=0, atol=1e-7
+            )
+
+
+def test_bad_slope_rows_are_named():
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, (60, 4))
+    y, slopes = _function(X)
+    with pytest.raises(TrainingDataError, match="slope rows reach case 60 of 60"):
+        fit_network(
+            X, y, hidden=2, epochs=2, slopes=SlopeTargets((1, 2), slopes[:1], rows=np.array([60]))
+        )
+    with pytest.raises(TrainingDataError, match="distinct"):
+        SlopeTargets((1, 2), slopes[:2], rows=np.array([3, 3]))
+    with pytest.raises(TrainingDataError, match="integer indices, one per slope-target row"):
+        SlopeTargets((1, 2), slopes[:2], rows=np.array([0.0, 1.0]))
+    with pytest.raises(TrainingDataError, match="20 slope-target rows for 60 training cases"):
+        fit_network(X, y, hidden=2, epochs=2, slopes=SlopeTargets((1, 2), slopes[:20]))

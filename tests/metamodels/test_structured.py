@@ -19,11 +19,13 @@ from vehicle_assets.metamodels.structured import (
     has_base,
     load_any,
     multipliers,
+    slope_region_mask,
     structured_search,
     structured_training_set,
     symmetric_inputs,
     term_name,
 )
+from vehicle_assets.metamodels.trainers import TrainingDataWarning
 
 DERIVATIVE_SCALE = {
     "beta_deg": 2e-3,
@@ -251,3 +253,38 @@ def test_base_term_takes_its_own_grid_and_its_slopes():
     assert searched == {BASE: [2, 4], "elevator_deg": [2], "q_hat": [2]}
     assert fit.terms[BASE].best.info["slope_weight"] == 0.1
     assert "slope_weight" not in fit.terms["q_hat"].best.info
+
+
+def test_base_slopes_in_a_region():
+    """base_slope_region: the base term learns its slopes at the training cases inside the bounds
+    only, and its validation slope error is taken there. A region holding every case trains the
+    networks that no region does (to 1e-7: the two paths round differently); a region with no
+    training case leaves the base term on its values, with a warning; one that names a column the
+    set lacks is refused by name."""
+    frame = _longitudinal_set(120, seed=25)
+    alpha, mach = frame["alpha_deg"].to_numpy(), frame["mach"].to_numpy()
+    frame[slope_column("alpha_deg")] = np.radians(5.0) * (1.0 + 0.3 * mach)
+    frame[slope_column("mach")] = 1.5 * np.radians(alpha)
+    grid = dict(nh_start=2, nh_step=2, nh_max=2, repeats=1, retrains=1, epochs=5, algorithm="lm")
+    common = dict(seed=lambda name: 5, base_slope_weight=0.1, **grid)
+    everywhere = structured_search("CL", frame, **common)
+    whole = {"mach": (-1.0, 2.0)}
+    explicit = structured_search("CL", frame, **common, base_slope_region=whole)
+    for a, b in zip(everywhere.terms[BASE].ensemble, explicit.terms[BASE].ensemble, strict=True):
+        np.testing.assert_allclose(a.W1, b.W1, rtol=0, atol=1e-7)
+    assert slope_region_mask(frame, whole).all()
+    cruise = {"mach": (0.5, 0.9), "flap_deg": (0.0, 20.0)}
+    inside = slope_region_mask(frame, cruise)
+    assert 0 < inside.sum() < len(frame)
+    expected = (frame["mach"].between(0.5, 0.9) & frame["flap_deg"].between(0.0, 20.0)).to_numpy()
+    np.testing.assert_array_equal(inside, expected)
+    regional = structured_search("CL", frame, **common, base_slope_region=cruise)
+    assert np.isfinite(regional.terms[BASE].records["val_slope_error"]).all()
+    assert not np.allclose(
+        regional.terms[BASE].ensemble[0].W1, everywhere.terms[BASE].ensemble[0].W1
+    )
+    with pytest.warns(TrainingDataWarning, match=r"no training case of CL lies in the base term's"):
+        outside = structured_search("CL", frame, **common, base_slope_region={"mach": (5.0, 6.0)})
+    assert "slope_weight" not in outside.terms[BASE].best.info
+    with pytest.raises(ValueError, match="slope region names 'mahc', which is not a column"):
+        structured_search("CL", frame, **common, base_slope_region={"mahc": (0.5, 0.9)})

@@ -130,12 +130,40 @@ def test_only_the_dynamic_profile_adds_flight_region_cases_and_the_longitudinal_
 
 
 def test_only_the_dynamic_profiles_cm_base_term_learns_its_slopes():
-    """Cm's base term trains on its alpha and Mach slopes in the dynamic profile (weight 0.03),
-    CL's and every paper network on values only; a weight for an output without a base term, or
-    a weight that is NaN or negative, is refused by name."""
+    """Cm's base term trains on its alpha and Mach slopes in the dynamic profile (weight 0.003),
+    in the clean cruise flight region only (design_space.FLIGHT_REGIONS' first longitudinal
+    region, on the base term's inputs), CL's and every paper network on values only; a weight for
+    an output without a base term, or a weight that is NaN or negative, is refused by name."""
+    from vehicle_assets.design_space import FLIGHT_REGIONS
+
     weights = {o: DYNAMIC_TRAINING_POLICY.base_slope_weight(o) for o in OUTPUT_SOURCES}
-    assert {o: w for o, w in weights.items() if w} == {"Cm": 0.03}
+    assert {o: w for o, w in weights.items() if w} == {"Cm": 0.003}
+    cruise = FLIGHT_REGIONS["longitudinal_aero"][0]
+    region = DYNAMIC_TRAINING_POLICY.base_slope_region("Cm")
+    assert region == {k: cruise[k] for k in ("mach", "alpha_deg", "flap_deg")}
+    assert not set(region) - set(DYNAMIC_TRAINING_POLICY.inputs("Cm"))
     assert not any(PAPER_TRAINING_POLICY.base_slope_weight(o) for o in OUTPUT_SOURCES)
     for bad in ({"CY": 0.1}, {"Cm": float("nan")}, {"Cm": -0.1}):
         with pytest.raises(ValueError, match=r"structured_base_slope_weight \{'C"):
             TrainingPolicy(structured_base_slope_weight=bad)
+
+
+def test_a_base_slope_region_is_checked():
+    """A base term's slope region needs a slope weight for that output and finite bounds with
+    low < high; without one the slopes count at every case."""
+    assert PAPER_TRAINING_POLICY.base_slope_region("Cm") is None
+    region = {"mach": (0.5, 0.9)}
+    policy = TrainingPolicy(
+        structured_base_slope_weight={"Cm": 0.03}, structured_base_slope_region={"Cm": region}
+    )
+    assert policy.base_slope_region("Cm") == region and policy.base_slope_region("CL") is None
+    with pytest.raises(ValueError, match="names 'CL', whose base term learns no slopes"):
+        TrainingPolicy(
+            structured_base_slope_weight={"Cm": 0.03}, structured_base_slope_region={"CL": region}
+        )
+    for bounds in ((0.9, 0.5), (0.5, float("nan")), (0.5,)):
+        with pytest.raises(ValueError, match=r"of Cm: mach bounds .* low < high"):
+            TrainingPolicy(
+                structured_base_slope_weight={"Cm": 0.03},
+                structured_base_slope_region={"Cm": {"mach": bounds}},
+            )

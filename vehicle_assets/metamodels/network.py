@@ -353,28 +353,42 @@ class BatchedNetwork:
         columns: Sequence[int],
         slope_targets: torch.Tensor,
         slope_weights: torch.Tensor,
+        slope_rows: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """The derivative-augmented (Sobolev) loss (B,) and its gradient (B, P), analytic.
 
-        loss = mean_i (out_i - y_i)^2 + mean_i sum_j w_j (d out_i / d x_ij - t_ij)^2 over the
-        inputs j in `columns`, all in scaled units: slope_targets t (n, m), slope_weights w (m,).
+        loss = mean_i (out_i - y_i)^2 + (1/n) sum_{i in rows} sum_j w_j (d out_i / d x_ij - t_ij)^2
+        over the inputs j in `columns`, all in scaled units: slope_targets t (r, m) at the cases
+        slope_rows (r,) of the n (None: all of them), slope_weights w (m,).
         """
         W1, W2, x2, A, S = self._hidden(theta, xs)  # A, S: (B, n, H)
         cols = list(columns)
         e = torch.matmul(A, W2[:, :, None])[:, :, 0] + theta[:, -1:] - ys
-        W1c = W1[:, :, cols]  # (B, H, m)
-        R = torch.matmul(S * W2[:, None, :], W1c) - slope_targets  # (B, n, m)
         n = e.shape[1]
-        loss = (e * e).mean(dim=1) + (R * R * slope_weights).sum(dim=2).mean(dim=1)
         g = e * (2.0 / n)  # d loss / d out
+        if slope_rows is not None:
+            gW2 = (g[:, :, None] * A).sum(dim=1)
+            dZ = W2[:, None, :] * S * g[:, :, None]
+            gW1 = torch.matmul(dZ.transpose(1, 2), x2)
+            gb1 = dZ.sum(dim=1)
+            x2, A, S = x2[slope_rows], A[:, slope_rows], S[:, slope_rows]
+            g = torch.zeros_like(g[:, : len(slope_rows)])
+        W1c = W1[:, :, cols]  # (B, H, m)
+        R = torch.matmul(S * W2[:, None, :], W1c) - slope_targets  # (B, r, m)
+        loss = (e * e).mean(dim=1) + (R * R * slope_weights).sum(dim=2).sum(dim=1) / n
         Q = R * slope_weights * (2.0 / n)  # d loss / d slope
-        P = torch.matmul(Q, W1c.transpose(1, 2))  # (B, n, H)
-        gW2 = (g[:, :, None] * A).sum(dim=1) + (S * P).sum(dim=1)
-        dZ = W2[:, None, :] * S * (g[:, :, None] - 2.0 * A * P)
-        gW1 = torch.matmul(dZ.transpose(1, 2), x2)  # (B, H, k)
-        gW1[:, :, cols] += torch.matmul(S.transpose(1, 2), Q) * W2[:, :, None]
-        gb1 = dZ.sum(dim=1)
-        grad = torch.cat([gW1.flatten(1), gb1, gW2, g.sum(dim=1, keepdim=True)], dim=1)
+        P = torch.matmul(Q, W1c.transpose(1, 2))  # (B, r, H)
+        dZ_s = W2[:, None, :] * S * (g[:, :, None] - 2.0 * A * P)
+        gW1_s = torch.matmul(dZ_s.transpose(1, 2), x2)  # (B, H, k)
+        gW1_s[:, :, cols] += torch.matmul(S.transpose(1, 2), Q) * W2[:, :, None]
+        if slope_rows is None:
+            gW2 = (g[:, :, None] * A).sum(dim=1) + (S * P).sum(dim=1)
+            gW1, gb1 = gW1_s, dZ_s.sum(dim=1)
+        else:
+            gW2 = gW2 + (S * P).sum(dim=1)
+            gW1, gb1 = gW1 + gW1_s, gb1 + dZ_s.sum(dim=1)
+        e_sum = e.sum(dim=1, keepdim=True) * (2.0 / n)
+        grad = torch.cat([gW1.flatten(1), gb1, gW2, e_sum], dim=1)
         return loss, grad
 
     def sobolev_errors(
@@ -385,11 +399,14 @@ class BatchedNetwork:
         columns: Sequence[int],
         slope_targets: torch.Tensor,
         slope_weights: torch.Tensor,
+        slope_rows: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """Errors (B, n (1 + m)): the value errors, then sqrt(w_j) (slope_ij - t_ij) row by row,
-        whose sum of squares over n is sobolev_mse_and_grad's loss (scaled units)."""
+        """Errors (B, n + r m): the value errors, then sqrt(w_j) (slope_ij - t_ij) row by row at
+        the cases slope_rows (None: all n), whose sum of squares over n is
+        sobolev_mse_and_grad's loss (scaled units)."""
         e = self.errors(theta, xs, ys)
-        R = (self.slopes(theta, xs, columns) - slope_targets) * slope_weights.sqrt()
+        at = xs if slope_rows is None else (xs[slope_rows] if xs.dim() == 2 else xs[:, slope_rows])
+        R = (self.slopes(theta, at, columns) - slope_targets) * slope_weights.sqrt()
         return torch.cat([e, R.flatten(1)], dim=1)
 
     def sobolev_errors_and_jacobian(
@@ -400,14 +417,16 @@ class BatchedNetwork:
         columns: Sequence[int],
         slope_targets: torch.Tensor,
         slope_weights: torch.Tensor,
+        slope_rows: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """sobolev_errors and their Jacobian (B, n (1 + m), P) with respect to theta, for
+        """sobolev_errors and their Jacobian (B, n + r m, P) with respect to theta, for
         Levenberg-Marquardt on values and slopes (analytic: slope_ij = sum_h W2_h S_ih W1_hj,
         S = 1 - tanh^2)."""
         e, J_value = self.errors_and_jacobian(theta, xs, ys)
-        W1, W2, x2, A, S = self._hidden(theta, xs)
+        at = xs if slope_rows is None else (xs[slope_rows] if xs.dim() == 2 else xs[:, slope_rows])
+        W1, W2, x2, A, S = self._hidden(theta, at)
         cols = list(columns)
-        B, n = e.shape
+        B, n = e.shape[0], x2.shape[0]
         H, k, m = self.h_max, self.n_inputs, len(cols)
         W1c = W1[:, :, cols].transpose(1, 2)  # (B, m, H)
         root_w = slope_weights.sqrt()

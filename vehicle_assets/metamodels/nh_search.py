@@ -133,15 +133,21 @@ def _slope_errors(
     slopes_val: np.ndarray | None,
 ) -> np.ndarray:
     """Per network: the RMS error of its validation slopes over their RMS, averaged over the
-    slopes (NaN without slope targets)."""
+    slopes, on the validation cases whose slopes are all finite (a NaN row: a case outside the
+    slopes' region; NaN without slope targets)."""
     if slopes is None or slopes_val is None:
         return np.full(len(net), np.nan)
+    truth = np.asarray(slopes_val, dtype=np.float64)
+    kept = np.isfinite(truth).all(axis=1)
+    if not kept.any():
+        return np.full(len(net), np.nan)
     columns = list(slopes.columns)
-    scaled = net.slopes(net.theta, xv, columns).to(torch.float64).numpy()
+    at = torch.as_tensor(np.flatnonzero(kept), dtype=torch.long)
+    scaled = net.slopes(net.theta, xv[at], columns).to(torch.float64).numpy()
     gain_x = np.ravel(net.x_scaling.gain)[columns]
     gain_y = float(np.ravel(net.y_scaling.gain)[0])
     predicted = scaled * gain_x / gain_y  # (B, n, m) physical units
-    truth = np.asarray(slopes_val, dtype=np.float64)[None]
+    truth = truth[kept][None]
     rms_error = np.sqrt(((predicted - truth) ** 2).mean(axis=1))
     rms = np.sqrt((truth**2).mean(axis=1))
     return (rms_error / np.where(rms > 0, rms, 1.0)).mean(axis=1)
@@ -183,7 +189,8 @@ def nh_search(
     slopes: derivative targets of the training cases (derivative-augmented training, see
     trainers.SlopeTargets); slopes_val (n_val, m): the validation cases' slopes, against which
     every network's slope error is recorded (`val_slope_error`: the RMS slope error over the RMS
-    slope, averaged over the slopes). slopes_in_search=False: the search's networks train on the
+    slope, averaged over the slopes; rows of NaN, cases outside the slopes' region, are left out).
+    slopes_in_search=False: the search's networks train on the
     values alone (the Nh is chosen on them) and only the retrains on the slopes too.
     """
     start = time.perf_counter()
@@ -243,6 +250,7 @@ def nh_search(
     if slopes is not None:
         options["slope_weight"] = slopes.weight
         options["slopes_in_search"] = bool(slopes_in_search)
+        options["slope_cases"] = len(slopes.values)
     val_args = {"X_val": X_val, "y_val": y_val} if max_fail is not None else {}
 
     records: list[dict] = []

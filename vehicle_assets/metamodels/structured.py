@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -298,6 +299,22 @@ def structured_training_set(
     return frame
 
 
+def slope_region_mask(
+    frame: pd.DataFrame, region: Mapping[str, tuple[float, float]] | None
+) -> np.ndarray:
+    """Which rows of `frame` lie inside `region` (low <= value <= high for every named column;
+    None: every row). A region naming a column `frame` lacks is an error, not an empty mask."""
+    inside = np.ones(len(frame), dtype=bool)
+    for name, (low, high) in (region or {}).items():
+        if name not in frame:
+            raise ValueError(
+                f"slope region names {name!r}, which is not a column; columns: {list(frame)}"
+            )
+        values = frame[name].to_numpy(float)
+        inside &= (values >= low) & (values <= high)
+    return inside
+
+
 @dataclass
 class StructuredSearchResult:
     """The structured metamodel of one output: the best network of each term's Nh search
@@ -319,6 +336,7 @@ def structured_search(
     base_target: str = "at_zero",
     base_slope_weight: float = 0.0,
     base_slopes_in_search: bool = False,
+    base_slope_region: Mapping[str, tuple[float, float]] | None = None,
     base_search: Mapping[str, Any] | None = None,
     **search: Any,
 ) -> StructuredSearchResult:
@@ -328,15 +346,17 @@ def structured_search(
     term's inputs (outputs.BASE_SLOPE_INPUTS, a derivative-augmented loss of that weight,
     trainers.SlopeTargets), in its retrains only unless base_slopes_in_search (its Nh is chosen on
     the values: with the slopes in the search too, the paper-scale Cm base term's search chose Nh 31
-    against 34 and Cm's validation MAE was 0.0081 against 0.0073); base_search: entries of `search`
-    the base term overrides, e.g. a wider Nh grid), the terms' networks assembled into the output's
+    against 34 and Cm's validation MAE was 0.0081 against 0.0073), at the cases inside
+    base_slope_region only (bounds by input name, `slope_region_mask`; None: every case);
+    base_search: entries of `search` the base term overrides, e.g. a wider Nh grid), the terms'
+    networks assembled into the output's
     StructuredModel; seed(term name) gives each term's search seed."""
     import time
 
     from vehicle_assets.metamodels.datasets import SPLIT, arrays, input_names, slope_column
     from vehicle_assets.metamodels.nh_search import nh_search
     from vehicle_assets.metamodels.outputs import BASE_SLOPE_INPUTS
-    from vehicle_assets.metamodels.trainers import SlopeTargets
+    from vehicle_assets.metamodels.trainers import SlopeTargets, TrainingDataWarning
 
     start = time.perf_counter()
     full_inputs = input_names(training_set)
@@ -347,18 +367,28 @@ def structured_search(
         X, y, inputs = arrays(frame, "train")
         X_val, y_val, _ = arrays(frame, "validation")
         slopes = {}
-        if multiplier == BASE and base_slope_weight > 0:
+        part = {s: training_set[training_set[SPLIT] == s] for s in ("train", "validation")}
+        inside = {s: slope_region_mask(f, base_slope_region) for s, f in part.items()}
+        if multiplier == BASE and base_slope_weight > 0 and not inside["train"].any():
+            warnings.warn(
+                f"no training case of {output} lies in the base term's slope region "
+                f"{dict(base_slope_region or {})}: the base term learns its values only",
+                TrainingDataWarning,
+                stacklevel=2,
+            )
+        elif multiplier == BASE and base_slope_weight > 0:
             wrt = [n for n in BASE_SLOPE_INPUTS.get(output, ()) if n in inputs]
             columns = [slope_column(n) for n in wrt]
-            part = {
-                s: training_set[training_set[SPLIT] == s][columns].to_numpy(float)
-                for s in ("train", "validation")
-            }
+            values_val = np.array(part["validation"][columns].to_numpy(float))
+            values_val[~inside["validation"]] = np.nan
             slopes = {
                 "slopes": SlopeTargets(
-                    tuple(inputs.index(n) for n in wrt), part["train"], base_slope_weight
+                    tuple(inputs.index(n) for n in wrt),
+                    part["train"][columns].to_numpy(float)[inside["train"]],
+                    base_slope_weight,
+                    rows=None if base_slope_region is None else np.flatnonzero(inside["train"]),
                 ),
-                "slopes_val": part["validation"],
+                "slopes_val": values_val,
                 "slopes_in_search": base_slopes_in_search,
             }
         results[multiplier] = nh_search(

@@ -45,11 +45,15 @@ class SlopeTargets:
     model's own slopes, e.g. the vortex lattice's by central differences); weight: the slopes'
     share of the loss. Each slope is weighted by the inverse of its mean square in scaled units,
     so that a small slope (Cn by sideslip against Cn's whole range) counts as much as a large one.
+    rows: the training cases the values belong to (indices, one per row of values; None: every
+    case), for slopes learnt only where they matter (e.g. where airplanes cruise) while the values
+    are learnt everywhere.
     """
 
     columns: tuple[int, ...]
     values: np.ndarray
     weight: float = 1.0
+    rows: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         values = np.asarray(self.values, dtype=np.float64)
@@ -57,6 +61,22 @@ class SlopeTargets:
             raise TrainingDataError(
                 f"slope targets of shape {values.shape} for {len(self.columns)} input columns"
             )
+        if self.rows is not None:
+            rows = np.asarray(self.rows)
+            if (
+                rows.ndim != 1
+                or len(rows) != len(values)
+                or not np.issubdtype(rows.dtype, np.integer)
+            ):
+                raise TrainingDataError(
+                    f"slope rows of shape {rows.shape} and dtype {rows.dtype} must be integer "
+                    f"indices, one per slope-target row ({len(values)})"
+                )
+            if len(rows) == 0 or rows.min() < 0 or len(np.unique(rows)) != len(rows):
+                raise TrainingDataError(
+                    f"slope rows must be distinct non-negative indices, at least one; got "
+                    f"{len(rows)} rows, {len(np.unique(rows))} distinct"
+                )
         if not np.all(np.isfinite(values)):
             rows = np.flatnonzero(~np.isfinite(values).all(axis=1))
             raise TrainingDataError(
@@ -713,6 +733,17 @@ def _train_batch(
         targets = net.scaled_slopes(slopes.values, columns)
         mean_square = (targets * targets).mean(dim=0)
         weights = slopes.weight / torch.where(mean_square > 0, mean_square, 1.0)
+        slope_rows = None
+        if slopes.rows is not None:
+            if int(np.max(slopes.rows)) >= len(ys):
+                raise TrainingDataError(
+                    f"slope rows reach case {int(np.max(slopes.rows))} of {len(ys)} training cases"
+                )
+            slope_rows = torch.as_tensor(np.asarray(slopes.rows), dtype=torch.long)
+        elif len(targets) != len(ys):
+            raise TrainingDataError(
+                f"{len(targets)} slope-target rows for {len(ys)} training cases and no slope rows"
+            )
 
     def perf_grad(
         theta: torch.Tensor, rows: torch.Tensor | None = None
@@ -720,7 +751,9 @@ def _train_batch(
         if slopes is None:
             loss, grad = net.mse_and_grad(theta, xs, ys)
         else:
-            loss, grad = net.sobolev_mse_and_grad(theta, xs, ys, columns, targets, weights)
+            loss, grad = net.sobolev_mse_and_grad(
+                theta, xs, ys, columns, targets, weights, slope_rows
+            )
         return loss, grad * (mask if rows is None else mask[rows])
 
     common = {"validation": validation, "max_fail": max_fail}
@@ -730,8 +763,12 @@ def _train_batch(
         result = lbfgs(perf_grad, net.theta, epochs, **common, **options)
     elif slopes is not None:
         result = levenberg_marquardt(
-            lambda th: net.sobolev_errors_and_jacobian(th, xs, ys, columns, targets, weights),
-            lambda th, rows=None: net.sobolev_errors(th, xs, ys, columns, targets, weights),
+            lambda th: net.sobolev_errors_and_jacobian(
+                th, xs, ys, columns, targets, weights, slope_rows
+            ),
+            lambda th, rows=None: net.sobolev_errors(
+                th, xs, ys, columns, targets, weights, slope_rows
+            ),
             net.theta,
             epochs,
             mask=mask,

@@ -14,6 +14,7 @@ CDi, CL and Cm also train on cases drawn where trimmed flight lives (design_spac
 
 from __future__ import annotations
 
+import math
 import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -79,7 +80,9 @@ class TrainingPolicy:
     (None: the scale profile's search), the base term of CL and Cm over
     `structured_base_search`'s grid (None: the terms' search) and, for the outputs
     `structured_base_slope_weight` names, on its alpha and Mach slopes too (their weight in its
-    loss);
+    loss), at the cases inside `structured_base_slope_region`'s bounds where it names the output
+    (e.g. the cruise flight region: the slopes where the phugoid is judged, the values alone at
+    approach), at every case where it does not;
     slope_weight_by_output: outputs whose value networks learn their slopes too
     (derivative-augmented loss, trainers.SlopeTargets), with the slopes' weight in the loss;
     value_search: value outputs (not structured) whose trainer, epochs and Nh search replace the
@@ -100,6 +103,9 @@ class TrainingPolicy:
     structured_search: SearchBudget | None = None
     structured_base_slope_weight: Mapping[str, float] = field(default_factory=dict)
     structured_base_search: SearchBudget | None = None
+    structured_base_slope_region: Mapping[str, Mapping[str, tuple[float, float]]] = field(
+        default_factory=dict
+    )
     structured_retrain_precision: str = "float64"
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
     extra_case_variables: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
@@ -115,6 +121,20 @@ class TrainingPolicy:
                 f"structured_base_slope_weight {bad}: each must name an output with a base term "
                 f"{sorted(VALUES_AT_ZERO)} and a weight in [0, 1e6)"
             )
+        for output, region in self.structured_base_slope_region.items():
+            if output not in weights:
+                raise ValueError(
+                    f"structured_base_slope_region names {output!r}, whose base term learns no "
+                    f"slopes (structured_base_slope_weight: {dict(weights)})"
+                )
+            for name, bounds in region.items():
+                if not (len(bounds) == 2 and all(map(math.isfinite, bounds))) or not (
+                    bounds[0] < bounds[1]
+                ):
+                    raise ValueError(
+                        f"structured_base_slope_region of {output}: {name} bounds {bounds!r} "
+                        f"must be two finite numbers, low < high"
+                    )
         bad = {k: v for k, v in self.flight_region_share.items() if not 0.0 <= v <= 1.0}
         if bad:
             raise ValueError(f"flight_region_share {bad} must lie in [0, 1]")
@@ -170,6 +190,12 @@ class TrainingPolicy:
         """The weight of the alpha and Mach slopes in the loss of `output`'s structured base term
         (0: its values only)."""
         return float(self.structured_base_slope_weight.get(output, 0.0))
+
+    def base_slope_region(self, output: str) -> dict[str, tuple[float, float]] | None:
+        """The bounds (by input name) of the cases where `output`'s structured base term learns
+        its slopes (None: at every case)."""
+        region = self.structured_base_slope_region.get(output)
+        return None if region is None else {k: tuple(v) for k, v in region.items()}
 
     def slope_weight(self, output: str) -> float:
         """The weight of `output`'s slopes in its networks' loss (0: values only)."""
@@ -251,12 +277,20 @@ depends on its index only, so the first retrains are the same networks either wa
 paper-scale rebuild the best of thrust's and of sfc's first two retrains was the best of their
 three."""
 
+CRUISE_SLOPE_REGION: Mapping[str, tuple[float, float]] = MappingProxyType(
+    {"mach": (0.5, 0.88), "alpha_deg": (-2.0, 6.0), "flap_deg": (0.0, 2.0)}
+)
+"""The clean cruise flight region's bounds (design_space.FLIGHT_REGIONS["longitudinal_aero"][0]) on
+the inputs of Cm's base term: where the phugoid is judged, and where the dynamic profile's Cm base
+term learns its slopes."""
+
 DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     name="dynamic",
     structured_outputs=("CY", "Cl", "Cn", "CL", "Cm"),
     structured_search=SearchBudget(nh_start=8, nh_step=8, nh_max=24, repeats=1, retrains=3),
     structured_base_search=SearchBudget(nh_start=8, nh_step=8, nh_max=40, repeats=1, retrains=3),
-    structured_base_slope_weight={"Cm": 0.03},
+    structured_base_slope_weight={"Cm": 0.003},
+    structured_base_slope_region={"Cm": CRUISE_SLOPE_REGION},
     structured_retrain_precision="float32",
     extra_case_variables={"lateral_aero": ("vtail_position",)},
     value_search=DYNAMIC_VALUE_SEARCH,
@@ -276,19 +310,21 @@ linear in both; the trim elevator and the phugoid depend on them); the value out
 `DYNAMIC_VALUE_SEARCH`; 30 % more longitudinal cases, in the flight regions where trimmed flight
 lives (design_space.FLIGHT_REGIONS), which CDi, CL and Cm train on as well (CDi's cruise value sets
 the trim throttle and the phugoid's damping, Cm's the trim elevator); Cm's base term learns its
-alpha and Mach slopes too (weight 0.03): Cm by Mach, the Mach tuck that sets the phugoid's speed
-stiffness on designs of small static margin, is a slope the values cannot pin down (Cm changes by
-about 0.02 across the cruise box, three times the network's value MAE). On the paper-scale rebuild's
-training set, swapped into dynamic_model_validation at the champion's Nh (one retrain), weight 0.03
-cut the cruise Cm-by-Mach error p90 from 0.035 to 0.015 per unit Mach and the phugoid frequency
-error p90 from 31 % to 11 % (median 2.5 to 1.2 %) for a validation MAE of 0.0069 against 0.0066;
-weight 0.01 did less (13 %), 0.1 about as well (10 %) but missed the approach trim elevator (0.63
-deg p90) at a validation MAE of 0.0074, the Mach slope alone did less (11 %, trim elevator 0.55
-deg), and CL's base term on its slopes too made the phugoid (13 %) and the trim throttle worse. In a
-paper-scale rebuild (its Nh chosen on the values, the slopes learnt in its retrains) the phugoid
-frequency error was 1.6 % median and 8.75 % p90 against 3.3 and 9.9 % for the values alone on the
-same cases, for an approach trim elevator error p90 of 0.56 deg against 0.41 (the slopes move Cm's
-flapped low-speed values). Measured on the paper-scale training sets: Cn_beta in symmetric flight to
+alpha and Mach slopes too, in the cruise flight region only (CRUISE_SLOPE_REGION, weight 0.003):
+Cm by Mach, the Mach tuck that sets the phugoid's speed stiffness on designs of small static margin,
+is a slope the values cannot pin down (Cm changes by about 0.02 across the cruise box, three times
+the network's value MAE). On the paper-scale rebuild's training set (Cm's whole structured search,
+its Nh chosen on the values and the slopes learnt in its retrains, swapped into
+dynamic_model_validation's network side): the values alone gave a cruise phugoid frequency error
+of 3.3 % median and 9.9 % p90 and an approach trim elevator error p90 of 0.41 deg; the slopes at
+every case (weight 0.03) 1.6 and 8.75 % but 0.56 deg, for they move Cm's flapped low-speed values;
+the slopes in the cruise region at weight 0.003, on three search seeds, 0.9-1.7 % and 4.6-7.3 %
+with 0.38-0.41 deg and no approach goal missed (validation MAE 0.0067-0.0069 against 0.0073 and
+0.0076), where weight 0.01 and 0.03 there missed the approach trim elevator or short-period
+damping (the weight acts on slopes normalised by their mean square in the region, which is small:
+the same weight presses harder than at every case). Learning the slopes on the region's 540 cases
+instead of all 4,050 also cut the search from 459 s to about 250-300 s (one thread, offline).
+Measured on the paper-scale training sets: Cn_beta in symmetric flight to
 R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structured terms' three
 retrains run in float32, as their search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh
 22-23, 300 trainlm epochs, one thread) the retrain took 21 s against 40 s in float64, and the best

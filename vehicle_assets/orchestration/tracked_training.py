@@ -404,6 +404,7 @@ def _search(
             seed=policy.seed,
             progress=progress,
             base_slope_weight=policy.base_slope_weight(output),
+            base_slope_region=policy.base_slope_region(output),
             base_search=_grid(policy.structured_base_search),
             **grid,
             **common,

@@ -217,3 +217,23 @@ def test_validate_designs_and_the_physics_analysis_of_the_baseline():
         assert physics["short_period_wn_rad_s"].iloc[0] == pytest.approx(
             compared["short_period_wn_rad_s_physics"], rel=1e-3
         )
+
+
+def test_renewing_the_network_side_swaps_in_other_networks(more_thrust):
+    """renew_network_side keeps the physics columns and recomputes the network ones: on the
+    networks the frame was made with it gives the same trim throttle (1e-12); on the physics
+    side's own models (5 % more thrust) every error is 0 to 1e-9 and no threshold is missed.
+    A condition it was not given is refused by name."""
+    truth = _models(thrust=lambda c: THRUST_FACTOR * stand_ins.thrust(c))
+    same = validation.renew_network_side(more_thrust, _models(), conditions=(CRUISE,))
+    np.testing.assert_allclose(
+        same["throttle_network"], more_thrust["throttle_network"], rtol=0, atol=1e-12
+    )
+    swapped = validation.renew_network_side(more_thrust, truth, conditions=(CRUISE,))
+    physics = [c for c in more_thrust.columns if c.endswith("_physics")]
+    pd.testing.assert_frame_equal(swapped[physics], more_thrust[physics])
+    table = validation.error_table(swapped)
+    assert (table["worst_abs"] < 1e-9).all()
+    assert validation.threshold_misses(swapped) == {}
+    with pytest.raises(ValueError, match=r"conditions \['cruise'\] are not among \[\]"):
+        validation.renew_network_side(more_thrust, truth, conditions=())

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from vehicle_assets.design_space import DESIGN_VARIABLES
 from vehicle_assets.dynamics.analysis import (
     APPROACH,
     CRUISE,
@@ -208,6 +209,32 @@ def validate_designs(
         )
         for c in conditions
     ]
+    return pd.concat(frames, ignore_index=True)
+
+
+def renew_network_side(
+    frame: pd.DataFrame,
+    metamodels: Mapping[str, Any],
+    conditions: Sequence[FlightCondition] = VALIDATION_CONDITIONS,
+) -> pd.DataFrame:
+    """A validate_designs frame with its network side recomputed on `metamodels` and its physics
+    side kept: how a candidate network (another training method) changes the validation, without
+    the physics-backed vehicles' cost. Every condition of `frame` must be one of `conditions`."""
+    known = {c.name: c for c in conditions}
+    unknown = sorted(set(frame["condition"]) - set(known))
+    if unknown:
+        raise ValueError(f"conditions {unknown} are not among {sorted(known)}")
+    frames = []
+    for name, part in by_condition(frame).items():
+        condition = known[name]
+        designs = part[[c for c in part.columns if c in DESIGN_VARIABLES]]
+        vehicle = network_vehicle(designs, metamodels, condition, reference=_reference(designs))
+        renewed = analyse_vehicle(vehicle, condition).add_suffix("_network")
+        out = part.copy()
+        for column in renewed.columns:
+            out[column] = renewed[column].to_numpy()
+        out["valid"] = out["valid_network"].astype(bool) & out["valid_physics"].astype(bool)
+        frames.append(out)
     return pd.concat(frames, ignore_index=True)
 
 

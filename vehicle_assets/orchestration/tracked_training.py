@@ -254,7 +254,9 @@ def train_and_track(
     try:
         _log_datasets(client, parent_id, output, training_set)
         progress = _timed(lambda stage, info: log(f"{output} {stage}: {info}"), timings)
-        fit = _search(output, training_set, X, y, X_val, y_val, names, scale, policy, progress)
+        fit = policy_search(
+            output, training_set, X, y, X_val, y_val, names, scale, policy, progress
+        )
         best, ensemble = fit["best"], fit["ensemble"]
         predicted = best.predict(X_val)
         network = error_metrics(y_val, predicted)
@@ -373,7 +375,7 @@ def _grid(budget: SearchBudget | ScaleProfile | None) -> dict[str, int] | None:
     return {name: getattr(budget, name) for name in names}
 
 
-def _search(
+def policy_search(
     output: str,
     training_set: pd.DataFrame,
     X: np.ndarray,

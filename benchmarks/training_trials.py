@@ -1,0 +1,157 @@
+"""Training methods tried on a finished rebuild's training set: each trial an MLflow run, compared
+on `dynamic_model_validation` as well as on validation MAE. Prints JSON.
+
+    VEHICLE_ASSETS_HOME=<a finished paper-scale rebuild> python benchmarks/training_trials.py \
+        [--trial cruise --trial values ...] [--seed-offset 0]
+
+A trial trains one output's networks as the rebuild does (`tracked_training.policy_search`, the
+state's own training set and the dynamic profile), with the policy changed as the trial says. Its
+champion (the search's best network) is swapped into the state's stored `dynamic_model_validation`,
+whose network side is recomputed (`validation.renew_network_side`; the physics side is the
+stored one). The trials (Cm's base term and its alpha and Mach slopes):
+
+- `values`: the values alone;
+- `everywhere`: the slopes at every case, weight 0.03 (the default until the cruise region);
+- `cruise`: the slopes in training_policy.CRUISE_SLOPE_REGION, weight 0.003 (the default);
+- `cruise-0.01`, `cruise-0.03`: the same region at a larger weight.
+
+`--seed-offset` adds to every search seed (a trial's spread from seed to seed). Each trial is
+logged to the state's MLflow store, experiment `training_trials`: its parameters, the validation
+MAE and R, each term's Nh, the wall time, per condition the p90 error of every metric and the
+goals missed (dynamics.validation.threshold_misses). Nothing else in the state is changed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+
+import pandas as pd
+
+from vehicle_assets.dynamics import validation
+from vehicle_assets.metamodels.datasets import arrays
+from vehicle_assets.metamodels.error_metrics import error_metrics
+from vehicle_assets.metamodels.training_policy import DYNAMIC_TRAINING_POLICY, TrainingPolicy
+from vehicle_assets.orchestration.home import data_dir, mlflow_tracking_uri
+from vehicle_assets.orchestration.registry import load_versions
+from vehicle_assets.orchestration.resources import retry_locked
+from vehicle_assets.orchestration.scale import profile
+from vehicle_assets.orchestration.tracked_training import policy_search
+
+OUTPUT = "Cm"
+EXPERIMENT = "training_trials"
+TRIALS: dict[str, dict] = {
+    "values": {"structured_base_slope_weight": {}, "structured_base_slope_region": {}},
+    "everywhere": {
+        "structured_base_slope_weight": {OUTPUT: 0.03},
+        "structured_base_slope_region": {},
+    },
+    "cruise": {},
+    "cruise-0.01": {"structured_base_slope_weight": {OUTPUT: 0.01}},
+    "cruise-0.03": {"structured_base_slope_weight": {OUTPUT: 0.03}},
+}
+"""Each trial's changes to the dynamic profile (`cruise` is the profile itself)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class _OffsetPolicy(TrainingPolicy):
+    """A policy whose search seeds are offset (the spread of a trial from seed to seed)."""
+
+    seed_offset: int = 0
+
+    def seed(self, output: str) -> int:  # type: ignore[override]
+        return TrainingPolicy.seed(output) + self.seed_offset
+
+
+def run_trial(name: str, seed_offset: int, stored: pd.DataFrame, champions: dict) -> dict:
+    """Train the trial's networks, renew the validation's network side on them, and log both."""
+    base = {
+        f.name: getattr(DYNAMIC_TRAINING_POLICY, f.name) for f in dataclasses.fields(TrainingPolicy)
+    }
+    policy = _OffsetPolicy(**(base | TRIALS[name]), seed_offset=seed_offset)
+    frame = pd.read_parquet(data_dir() / f"training_set_{OUTPUT}.parquet")
+    X, y, names = arrays(frame, "train")
+    X_val, y_val, _ = arrays(frame, "validation")
+    start = time.perf_counter()
+    fit = policy_search(
+        OUTPUT, frame, X, y, X_val, y_val, names, profile("paper"), policy, lambda s, i: None
+    )
+    wall = time.perf_counter() - start
+    values = error_metrics(y_val, fit["best"].predict(X_val))
+    renewed = validation.renew_network_side(stored, champions | {OUTPUT: fit["best"]})
+    dynamics = {}
+    for condition, part in validation.by_condition(renewed).items():
+        table = validation.error_table(part)
+        dynamics[condition] = {
+            "p90": {
+                m: float(table.loc[m, "p90_rel" if m in validation.RELATIVE_METRICS else "p90_abs"])
+                for m in table.index
+            },
+            "misses": sorted(validation.threshold_misses(part)),
+        }
+    result = {
+        "trial": name,
+        "seed_offset": seed_offset,
+        "slope_weight": policy.base_slope_weight(OUTPUT),
+        "slope_region": policy.base_slope_region(OUTPUT),
+        "wall_s": round(wall, 1),
+        "term_hidden_neurons": fit["term_hidden_neurons"],
+        "validation": values,
+        "dynamics": dynamics,
+    }
+    _log(result)
+    return result
+
+
+def _log(result: dict) -> None:
+    """The trial as a run of the `training_trials` experiment (created on first use)."""
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri=mlflow_tracking_uri())
+    found = client.get_experiment_by_name(EXPERIMENT)
+    experiment = found.experiment_id if found else client.create_experiment(EXPERIMENT)
+    run = retry_locked(
+        lambda: client.create_run(
+            experiment,
+            run_name=f"{OUTPUT} {result['trial']} +{result['seed_offset']}",
+            tags={"output": OUTPUT, "kind": "training_trial", "trial": result["trial"]},
+        )
+    )
+    run_id = run.info.run_id
+    params = {
+        "trial": result["trial"],
+        "seed_offset": result["seed_offset"],
+        "slope_weight": result["slope_weight"],
+        "slope_region": json.dumps(result["slope_region"]),
+        **{f"nh_{t}": h for t, h in result["term_hidden_neurons"].items()},
+    }
+    for key, value in params.items():
+        client.log_param(run_id, key, value)
+    metrics = {"val_mae": result["validation"]["mae"], "val_r": result["validation"]["r"]}
+    metrics["wall_time_s"] = result["wall_s"]
+    for condition, part in result["dynamics"].items():
+        metrics[f"{condition}_goals_missed"] = len(part["misses"])
+        metrics |= {f"{condition}_p90_{m}": v for m, v in part["p90"].items() if v == v}
+    for key, value in metrics.items():
+        client.log_metric(run_id, key, float(value))
+    client.set_terminated(run_id)
+    result["mlflow_run_id"] = run_id
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trial", action="append", choices=sorted(TRIALS))
+    parser.add_argument("--seed-offset", type=int, default=0)
+    args = parser.parse_args()
+    stored = pd.read_parquet(data_dir() / "dynamic_model_validation.parquet")
+    record = json.loads((data_dir() / "parametric_dynamic_model.json").read_text())
+    champions = load_versions(record["champion_versions"])
+    trials = args.trial or list(TRIALS)
+    results = [run_trial(name, args.seed_offset, stored, champions) for name in trials]
+    print(json.dumps(results, indent=1, default=str))
+
+
+if __name__ == "__main__":
+    main()

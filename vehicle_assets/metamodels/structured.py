@@ -315,6 +315,44 @@ def slope_region_mask(
     return inside
 
 
+def _base_slope_targets(
+    output: str,
+    training_set: pd.DataFrame,
+    inputs: list[str],
+    weight: float,
+    region: Mapping[str, tuple[float, float]] | None,
+) -> dict[str, Any]:
+    """nh_search's slope arguments for `output`'s base term: its alpha and Mach slopes at the
+    training cases inside `region` (SlopeTargets with their rows; None: every case) and the
+    validation cases' slopes, NaN outside it. Empty, with a TrainingDataWarning, where no training
+    case lies inside (the base term then learns its values only)."""
+    from vehicle_assets.metamodels.datasets import SPLIT, slope_column
+    from vehicle_assets.metamodels.outputs import BASE_SLOPE_INPUTS
+    from vehicle_assets.metamodels.trainers import SlopeTargets, TrainingDataWarning
+
+    part = {s: training_set[training_set[SPLIT] == s] for s in ("train", "validation")}
+    inside = {s: slope_region_mask(f, region) for s, f in part.items()}
+    if not inside["train"].any():
+        warnings.warn(
+            f"no training case of {output} lies in the base term's slope region "
+            f"{dict(region or {})}: the base term learns its values only",
+            TrainingDataWarning,
+            stacklevel=3,
+        )
+        return {}
+    wrt = [n for n in BASE_SLOPE_INPUTS.get(output, ()) if n in inputs]
+    columns = [slope_column(n) for n in wrt]
+    values_val = np.array(part["validation"][columns].to_numpy(float))
+    values_val[~inside["validation"]] = np.nan
+    targets = SlopeTargets(
+        tuple(inputs.index(n) for n in wrt),
+        part["train"][columns].to_numpy(float)[inside["train"]],
+        weight,
+        rows=None if region is None else np.flatnonzero(inside["train"]),
+    )
+    return {"slopes": targets, "slopes_val": values_val}
+
+
 @dataclass
 class StructuredSearchResult:
     """The structured metamodel of one output: the best network of each term's Nh search
@@ -353,10 +391,8 @@ def structured_search(
     StructuredModel; seed(term name) gives each term's search seed."""
     import time
 
-    from vehicle_assets.metamodels.datasets import SPLIT, arrays, input_names, slope_column
+    from vehicle_assets.metamodels.datasets import arrays, input_names
     from vehicle_assets.metamodels.nh_search import nh_search
-    from vehicle_assets.metamodels.outputs import BASE_SLOPE_INPUTS
-    from vehicle_assets.metamodels.trainers import SlopeTargets, TrainingDataWarning
 
     start = time.perf_counter()
     full_inputs = input_names(training_set)
@@ -367,30 +403,11 @@ def structured_search(
         X, y, inputs = arrays(frame, "train")
         X_val, y_val, _ = arrays(frame, "validation")
         slopes = {}
-        part = {s: training_set[training_set[SPLIT] == s] for s in ("train", "validation")}
-        inside = {s: slope_region_mask(f, base_slope_region) for s, f in part.items()}
-        if multiplier == BASE and base_slope_weight > 0 and not inside["train"].any():
-            warnings.warn(
-                f"no training case of {output} lies in the base term's slope region "
-                f"{dict(base_slope_region or {})}: the base term learns its values only",
-                TrainingDataWarning,
-                stacklevel=2,
+        if multiplier == BASE and base_slope_weight > 0:
+            slopes = _base_slope_targets(
+                output, training_set, inputs, base_slope_weight, base_slope_region
             )
-        elif multiplier == BASE and base_slope_weight > 0:
-            wrt = [n for n in BASE_SLOPE_INPUTS.get(output, ()) if n in inputs]
-            columns = [slope_column(n) for n in wrt]
-            values_val = np.array(part["validation"][columns].to_numpy(float))
-            values_val[~inside["validation"]] = np.nan
-            slopes = {
-                "slopes": SlopeTargets(
-                    tuple(inputs.index(n) for n in wrt),
-                    part["train"][columns].to_numpy(float)[inside["train"]],
-                    base_slope_weight,
-                    rows=None if base_slope_region is None else np.flatnonzero(inside["train"]),
-                ),
-                "slopes_val": values_val,
-                "slopes_in_search": base_slopes_in_search,
-            }
+            slopes = slopes and {**slopes, "slopes_in_search": base_slopes_in_search}
         results[multiplier] = nh_search(
             X,
             y,

@@ -318,12 +318,16 @@ its Nh chosen on the values and the slopes learnt in its retrains, swapped into
 dynamic_model_validation's network side): the values alone gave a cruise phugoid frequency error
 of 3.3 % median and 9.9 % p90 and an approach trim elevator error p90 of 0.41 deg; the slopes at
 every case (weight 0.03) 1.6 and 8.75 % but 0.56 deg, for they move Cm's flapped low-speed values;
-the slopes in the cruise region at weight 0.003, on three search seeds, 0.9-1.7 % and 4.6-7.3 %
-with 0.38-0.41 deg and no approach goal missed (validation MAE 0.0067-0.0069 against 0.0073 and
-0.0076), where weight 0.01 and 0.03 there missed the approach trim elevator or short-period
-damping (the weight acts on slopes normalised by their mean square in the region, which is small:
-the same weight presses harder than at every case). Learning the slopes on the region's 540 cases
-instead of all 4,050 also cut the search from 459 s to about 250-300 s (one thread, offline).
+the slopes in the cruise region at weight 0.003 (Mach up to 0.9 there), on three search seeds,
+0.9-1.7 % and 4.6-7.3 % with 0.38-0.41 deg and no approach goal missed (validation MAE
+0.0067-0.0069 against 0.0073 and 0.0076), where weight 0.01 and 0.03 there missed the approach
+trim elevator or short-period damping (the weight acts on slopes normalised by their mean square
+in the region, which is small: the same weight presses harder than at every case), and the slopes
+in the approach region as well made the phugoid worse (9.0 and 19 % p90 on two seeds). The
+paper-scale rebuild with this profile gave 1.1 and 7.0 %, 0.32 and 0.43 deg, and an approach
+short-period damping error p90 of 0.027 (goal 0.02, 0.015-0.020 offline): the retrains' spread
+is as large as the goals' margins. Learning the slopes on the region's 540 cases instead of all
+4,050 cut Cm's training step from 496 s to 265 s in the rebuild.
 Measured on the paper-scale training sets: Cn_beta in symmetric flight to
 R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structured terms' three
 retrains run in float32, as their search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh

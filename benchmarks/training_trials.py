@@ -15,10 +15,12 @@ stored one). The trials (Cm's base term and its alpha and Mach slopes):
 - `cruise`: the slopes in training_policy.CRUISE_SLOPE_REGION, weight 0.003 (the default);
 - `cruise-0.01`, `cruise-0.03`: the same region at a larger weight.
 
-`--seed-offset` adds to every search seed (a trial's spread from seed to seed). Each trial is
-logged to the state's MLflow store, experiment `training_trials`: its parameters, the validation
-MAE and R, each term's Nh, the wall time, per condition the p90 error of every metric and the
-goals missed (dynamics.validation.threshold_misses). Nothing else in the state is changed.
+`--seed-offset` adds to every search seed (a trial's spread from seed to seed). Torch gets the
+threads a rebuild's training step gets (`concurrency.share_cores`), so that `cruise` at offset 0
+retrains the state's own Cm champion when the state was built with the default profile. Each
+trial is logged to the state's MLflow store, experiment `training_trials`: its parameters, the
+validation MAE and R, each term's Nh, the wall time, per condition the p90 error of every metric
+and the goals missed (dynamics.validation.threshold_misses). Nothing else in the state changes.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from vehicle_assets.dynamics import validation
 from vehicle_assets.metamodels.datasets import arrays
 from vehicle_assets.metamodels.error_metrics import error_metrics
 from vehicle_assets.metamodels.training_policy import DYNAMIC_TRAINING_POLICY, TrainingPolicy
+from vehicle_assets.orchestration.concurrency import share_cores
 from vehicle_assets.orchestration.home import data_dir, mlflow_tracking_uri
 from vehicle_assets.orchestration.registry import load_versions
 from vehicle_assets.orchestration.resources import retry_locked
@@ -145,6 +148,7 @@ def main() -> None:
     parser.add_argument("--trial", action="append", choices=sorted(TRIALS))
     parser.add_argument("--seed-offset", type=int, default=0)
     args = parser.parse_args()
+    share_cores()
     stored = pd.read_parquet(data_dir() / "dynamic_model_validation.parquet")
     record = json.loads((data_dir() / "parametric_dynamic_model.json").read_text())
     champions = load_versions(record["champion_versions"])

@@ -53,3 +53,24 @@ def test_longitudinal_run_gives_the_cm_training_set_its_slopes_and_value_at_zero
     gap = np.abs(residual - frame[TARGET_AT_ZERO])
     assert gap.max() < 0.02
     np.testing.assert_allclose(gap[:4], 0.0, rtol=0, atol=1e-14)
+
+
+def test_the_mlflow_run_names_where_cm_learns_its_slopes():
+    """The Nh search's MLflow parameters carry the slope weight and region of Cm's base term in
+    the dynamic profile (the region as JSON bounds), a slope-weighted value network's weight, and
+    nothing for an output on its values alone."""
+    import json
+
+    from vehicle_assets.metamodels.training_policy import TrainingPolicy
+    from vehicle_assets.orchestration.tracked_training import slope_params
+
+    params = slope_params(DYNAMIC_TRAINING_POLICY, "Cm")
+    assert params["base_slope_weight"] == "0.003"
+    region = {k: list(v) for k, v in DYNAMIC_TRAINING_POLICY.base_slope_region("Cm").items()}
+    assert json.loads(params["base_slope_region"]) == region
+    assert slope_params(DYNAMIC_TRAINING_POLICY, "CL") == {}
+    assert slope_params(PAPER_TRAINING_POLICY, "Cm") == {}
+    everywhere = TrainingPolicy(structured_base_slope_weight={"Cm": 0.03})
+    assert slope_params(everywhere, "Cm")["base_slope_region"] == "every case"
+    valued = TrainingPolicy(slope_weight_by_output={"CDi": 0.1})
+    assert slope_params(valued, "CDi") == {"slope_weight": "0.1"}

@@ -14,6 +14,7 @@ from vehicle_assets.metamodels.datasets import OUTPUT_SOURCES, arrays
 from vehicle_assets.metamodels.training_policy import DYNAMIC_TRAINING_POLICY
 from vehicle_assets.orchestration import registry
 from vehicle_assets.orchestration.scale import profile
+from vehicle_assets.orchestration.tracked_training import slope_params
 
 SMOKE = profile("smoke")
 
@@ -121,6 +122,8 @@ def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home, tmp_path):
             parent.data.metrics
         )
         assert {"hidden_neurons", "algorithm", "epochs"} <= set(parent.data.params)
+        slopes = {k: v for k, v in parent.data.params.items() if "slope" in k}
+        assert slopes == slope_params(DYNAMIC_TRAINING_POLICY, parent.data.tags["output"])
         assert parent.info.status == "FINISHED"
         summary = _value(smoke_home, f"network_{parent.data.tags['output']}")
         assert parent.data.metrics["validation_mae"] == pytest.approx(summary["validation_mae"])

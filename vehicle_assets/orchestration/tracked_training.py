@@ -13,12 +13,13 @@ Which trainer, epochs and seed each output gets is the core's `TrainingPolicy`.
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import tempfile
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -295,7 +296,9 @@ def train_and_track(
             "quadratic": fit["quadratic"],
         }
         search = policy.search(output, scale) or scale
-        _log_parent(client, parent_id, summary, scale, fit["history"], search)
+        _log_parent(
+            client, parent_id, summary, scale, fit["history"], search, slope_params(policy, output)
+        )
         with tempfile.TemporaryDirectory() as folder:
             root = Path(folder)
             metadata = {
@@ -469,6 +472,20 @@ def policy_search(
     }
 
 
+def slope_params(policy: TrainingPolicy, output: str) -> dict[str, str]:
+    """The MLflow parameters that say where and how much `output`'s networks learn the physics'
+    slopes (none for a values-only output): its base term's slope weight and region, or its value
+    network's slope weight."""
+    params = {}
+    if policy.base_slope_weight(output) > 0:
+        params["base_slope_weight"] = str(policy.base_slope_weight(output))
+        region = policy.base_slope_region(output)
+        params["base_slope_region"] = "every case" if region is None else json.dumps(region)
+    if policy.slope_weight(output) > 0:
+        params["slope_weight"] = str(policy.slope_weight(output))
+    return params
+
+
 def _log_parent(
     client,
     run_id: str,
@@ -476,6 +493,7 @@ def _log_parent(
     scale: ScaleProfile,
     history: np.ndarray | None,
     search: SearchBudget | ScaleProfile,
+    extra_params: Mapping[str, str] | None = None,
 ) -> None:
     """The run's headline metrics, all the chosen network's (raw and normalised: MAE as % of the
     target's range, R, the RSE ratio), its parameters (the Nh grid and counts of `search`, the
@@ -495,6 +513,7 @@ def _log_parent(
         "n_validation": summary["n_validation"],
         "scale": scale.name,
         "inputs": ",".join(summary["input_names"])[:500],
+        **(extra_params or {}),
     }
     metrics = {
         key: summary[key]

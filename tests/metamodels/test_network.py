@@ -116,3 +116,32 @@ def test_jacobian_buffer_equals_the_concatenated_blocks_exactly():
     assert J.data_ptr() == buffer.data_ptr()
     with pytest.raises(ValueError, match="Jacobian buffer of shape"):
         net.errors_and_jacobian(theta, xs, ys, out=buffer[:, :-1])
+
+
+def test_mean_network_predicts_the_mean_and_its_gradient():
+    """mean_network of three trained 3-H-1 networks (H 2, 3, 4) on the same data predicts their
+    mean to 1e-12 in numpy and torch, with the mean of their input gradients (autograd, 1e-12);
+    networks with another scaling are refused by name."""
+    from vehicle_assets.metamodels.network import mean_network
+    from vehicle_assets.metamodels.trainers import fit_network
+
+    rng = np.random.default_rng(5)
+    X = rng.uniform(-1, 1, (80, 3))
+    y = np.sin(X[:, 0]) + X[:, 1] * X[:, 2]
+    nets = [fit_network(X, y, hidden=h, epochs=20, seed=h) for h in (2, 3, 4)]
+    mean = mean_network(nets)
+    assert mean.hidden == 9 and mean.info == {"mean_of": 3, "member_hidden": [2, 3, 4]}
+    expected = np.mean([n.predict(X) for n in nets], axis=0)
+    np.testing.assert_allclose(mean.predict(X), expected, rtol=0, atol=1e-12)
+    x = torch.as_tensor(X, dtype=torch.float64).requires_grad_(True)
+    (grad,) = torch.autograd.grad(mean.predict_torch(x).sum(), x)
+    grads = []
+    for n in nets:
+        xi = torch.as_tensor(X, dtype=torch.float64).requires_grad_(True)
+        grads.append(torch.autograd.grad(n.predict_torch(xi).sum(), xi)[0])
+    torch.testing.assert_close(grad, torch.stack(grads).mean(0), rtol=0, atol=1e-12)
+    other = fit_network(X * 2.0, y, hidden=2, epochs=2, seed=0)
+    with pytest.raises(ValueError, match="network 1 of 2 has other inputs or scaling"):
+        mean_network([nets[0], other])
+    with pytest.raises(ValueError, match="at least one network"):
+        mean_network([])

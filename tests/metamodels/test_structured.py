@@ -288,3 +288,28 @@ def test_base_slopes_in_a_region():
     assert "slope_weight" not in outside.terms[BASE].best.info
     with pytest.raises(ValueError, match="slope region names 'mahc', which is not a column"):
         structured_search("CL", frame, **common, base_slope_region={"mahc": (0.5, 0.9)})
+
+
+def test_the_mean_champion_is_the_mean_of_the_retrains(tmp_path):
+    """champion='mean': the returned model predicts the mean of the assembled retrains (to 1e-12:
+    mean_network stacks the hidden layers, and the model is linear in its terms) and saves and
+    loads as any structured model; 'best' keeps each term's best retrain; an unknown champion or a
+    single retrain is refused by name."""
+    frame = _longitudinal_set(120, seed=25)
+    grid = dict(nh_start=2, nh_step=2, nh_max=2, repeats=1, epochs=5, algorithm="lm")
+    mean = structured_search("CL", frame, seed=lambda name: 5, retrains=3, champion="mean", **grid)
+    X = frame[mean.best.input_names]
+    members = np.mean([m.predict(X) for m in mean.ensemble], axis=0)
+    np.testing.assert_allclose(mean.best.predict(X), members, rtol=0, atol=1e-12)
+    base = mean.best.terms[term_name("CL", BASE)].network
+    assert base.hidden == 3 * 2 and base.info["mean_of"] == 3
+    assert mean.best.metadata["champion"] == "mean of 3 retrains"
+    loaded = load_any(mean.best.save(tmp_path / "mean"))
+    np.testing.assert_allclose(loaded.predict(X), mean.best.predict(X), rtol=0, atol=1e-15)
+    best = structured_search("CL", frame, seed=lambda name: 5, retrains=3, **grid)
+    kept = best.best.terms[term_name("CL", BASE)].network
+    np.testing.assert_array_equal(kept.W1, best.terms[BASE].best.W1)
+    with pytest.raises(ValueError, match="champion must be one of"):
+        structured_search("CL", frame, seed=lambda name: 5, retrains=3, champion="median", **grid)
+    with pytest.raises(ValueError, match="needs at least 2 retrains per term, got 1"):
+        structured_search("CL", frame, seed=lambda name: 5, retrains=1, champion="mean", **grid)

@@ -167,3 +167,14 @@ def test_a_base_slope_region_is_checked():
                 structured_base_slope_weight={"Cm": 0.03},
                 structured_base_slope_region={"Cm": {"mach": bounds}},
             )
+
+
+def test_the_dynamic_profiles_mean_champions():
+    """Cm's and the lateral coefficients' champions are the mean of their retrains in the dynamic
+    profile (the others and every paper network the best retrain); a mean champion for an output
+    that is not structured is refused by name."""
+    means = [o for o in OUTPUT_SOURCES if DYNAMIC_TRAINING_POLICY.champion(o) == "mean"]
+    assert sorted(means) == ["CY", "Cl", "Cm", "Cn"]
+    assert all(PAPER_TRAINING_POLICY.champion(o) == "best" for o in OUTPUT_SOURCES)
+    with pytest.raises(ValueError, match=r"structured_mean_outputs \['CDi'\] are not structured"):
+        TrainingPolicy(structured_outputs=("Cm",), structured_mean_outputs=("CDi",))

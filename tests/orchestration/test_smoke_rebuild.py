@@ -124,6 +124,8 @@ def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home, tmp_path):
         assert {"hidden_neurons", "algorithm", "epochs"} <= set(parent.data.params)
         slopes = {k: v for k, v in parent.data.params.items() if "slope" in k}
         assert slopes == slope_params(DYNAMIC_TRAINING_POLICY, parent.data.tags["output"])
+        mean = DYNAMIC_TRAINING_POLICY.champion(parent.data.tags["output"]) == "mean"
+        assert parent.data.params.get("champion") == ("mean of the retrains" if mean else None)
         assert parent.info.status == "FINISHED"
         summary = _value(smoke_home, f"network_{parent.data.tags['output']}")
         assert parent.data.metrics["validation_mae"] == pytest.approx(summary["validation_mae"])

@@ -210,6 +210,40 @@ class Network:
         return (ys - self.y_scaling.ymin) / ygain + ymin
 
 
+def mean_network(networks: Sequence[Network]) -> Network:
+    """The mean of networks trained on the same data (the same input and target scaling) as one
+    network: their hidden layers side by side and their output weights divided by their number, so
+    that it predicts their mean exactly (to rounding) and saves, loads and differentiates as any
+    network does. The mean of retrains differing only in their seeds averages their fit errors
+    out."""
+    if not networks:
+        raise ValueError("mean_network needs at least one network")
+    first = networks[0]
+    for i, net in enumerate(networks[1:], start=1):
+        same = net.n_inputs == first.n_inputs and all(
+            np.array_equal(getattr(a, f), getattr(b, f))
+            for a, b in ((net.x_scaling, first.x_scaling), (net.y_scaling, first.y_scaling))
+            for f in ("xmin", "xmax", "ymin", "ymax")
+        )
+        if not same:
+            raise ValueError(
+                f"network {i} of {len(networks)} has other inputs or scaling than network 0: "
+                "only networks trained on the same data can be averaged into one"
+            )
+    count = len(networks)
+    return Network(
+        W1=np.vstack([n.W1 for n in networks]),
+        b1=np.concatenate([np.ravel(n.b1) for n in networks]),
+        W2=np.concatenate([np.ravel(n.W2) for n in networks]) / count,
+        b2=float(np.mean([n.b2 for n in networks])),
+        x_scaling=first.x_scaling,
+        y_scaling=first.y_scaling,
+        algorithm=first.algorithm,
+        epochs=first.epochs,
+        info={"mean_of": count, "member_hidden": [n.hidden for n in networks]},
+    )
+
+
 def _batched(xs: torch.Tensor, B: int) -> torch.Tensor:
     return xs.expand(B, -1, -1) if xs.dim() == 2 else xs[:B]
 

@@ -353,6 +353,10 @@ def _base_slope_targets(
     return {"slopes": targets, "slopes_val": values_val}
 
 
+CHAMPIONS = ("best", "mean")
+"""How a structured search picks the model it returns: each term's best retrain, or their mean."""
+
+
 @dataclass
 class StructuredSearchResult:
     """The structured metamodel of one output: the best network of each term's Nh search
@@ -376,6 +380,7 @@ def structured_search(
     base_slopes_in_search: bool = False,
     base_slope_region: Mapping[str, tuple[float, float]] | None = None,
     base_search: Mapping[str, Any] | None = None,
+    champion: str = "best",
     **search: Any,
 ) -> StructuredSearchResult:
     """An Nh search (metamodels.nh_search, with `search`'s grid, counts, trainer and epochs) for
@@ -387,13 +392,18 @@ def structured_search(
     against 34 and Cm's validation MAE was 0.0081 against 0.0073), at the cases inside
     base_slope_region only (bounds by input name, `slope_region_mask`; None: every case);
     base_search: entries of `search` the base term overrides, e.g. a wider Nh grid), the terms'
-    networks assembled into the output's
-    StructuredModel; seed(term name) gives each term's search seed."""
+    networks assembled into the output's StructuredModel (`champion` "best": each term's best
+    network; "mean": the mean of each term's retrains, network.mean_network, which is the mean of
+    the assembled retrains since the model is linear in its terms); seed(term name) gives each
+    term's search seed."""
     import time
 
     from vehicle_assets.metamodels.datasets import arrays, input_names
+    from vehicle_assets.metamodels.network import mean_network
     from vehicle_assets.metamodels.nh_search import nh_search
 
+    if champion not in CHAMPIONS:
+        raise ValueError(f"champion must be one of {CHAMPIONS}, got {champion!r}")
     start = time.perf_counter()
     full_inputs = input_names(training_set)
     results, names = {}, {}
@@ -431,8 +441,16 @@ def structured_search(
         return assemble(output, models, meta, full_inputs)
 
     retrains = min(len(r.ensemble) for r in results.values())
+    if champion == "mean" and retrains < 2:
+        raise ValueError(f"champion 'mean' needs at least 2 retrains per term, got {retrains}")
+    if champion == "best":
+        best = assembled(lambda r: r.best)
+    else:
+        best = assembled(
+            lambda r: mean_network(r.ensemble), champion=f"mean of {retrains} retrains"
+        )
     return StructuredSearchResult(
-        best=assembled(lambda r: r.best),
+        best=best,
         ensemble=[
             assembled(lambda r, i=i: r.ensemble[i], ensemble_member=i) for i in range(retrains)
         ],

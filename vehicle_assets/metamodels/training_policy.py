@@ -83,6 +83,8 @@ class TrainingPolicy:
     loss), at the cases inside `structured_base_slope_region`'s bounds where it names the output
     (e.g. the cruise flight region: the slopes where the phugoid is judged, the values alone at
     approach), at every case where it does not;
+    structured_mean_outputs: structured outputs whose champion is the mean of their retrains
+    (structured_search's champion "mean") instead of the best of them;
     slope_weight_by_output: outputs whose value networks learn their slopes too
     (derivative-augmented loss, trainers.SlopeTargets), with the slopes' weight in the loss;
     value_search: value outputs (not structured) whose trainer, epochs and Nh search replace the
@@ -107,6 +109,7 @@ class TrainingPolicy:
         default_factory=dict
     )
     structured_retrain_precision: str = "float64"
+    structured_mean_outputs: tuple[str, ...] = ()
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
     extra_case_variables: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     value_search: Mapping[str, ValueSearch] = field(default_factory=dict)
@@ -149,6 +152,12 @@ class TrainingPolicy:
         unknown = sorted(named - set(TRAINING_ALGORITHMS))
         if unknown:
             raise ValueError(f"unknown training algorithms {unknown}; known: {TRAINING_ALGORITHMS}")
+        unstructured = sorted(set(self.structured_mean_outputs) - set(self.structured_outputs))
+        if unstructured:
+            raise ValueError(
+                f"structured_mean_outputs {unstructured} are not structured outputs "
+                f"{list(self.structured_outputs)}"
+            )
         both = sorted(set(self.structured_outputs) & set(self.slope_weight_by_output))
         if both:
             raise ValueError(f"outputs {both} cannot be both structured and slope-weighted")
@@ -196,6 +205,11 @@ class TrainingPolicy:
         its slopes (None: at every case)."""
         region = self.structured_base_slope_region.get(output)
         return None if region is None else {k: tuple(v) for k, v in region.items()}
+
+    def champion(self, output: str) -> str:
+        """How `output`'s champion is made from its search (structured.CHAMPIONS): "mean" of the
+        retrains for the structured_mean_outputs, else the "best" of them."""
+        return "mean" if output in self.structured_mean_outputs else "best"
 
     def slope_weight(self, output: str) -> float:
         """The weight of `output`'s slopes in its networks' loss (0: values only)."""
@@ -292,6 +306,7 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     structured_base_slope_weight={"Cm": 0.003},
     structured_base_slope_region={"Cm": CRUISE_SLOPE_REGION},
     structured_retrain_precision="float32",
+    structured_mean_outputs=("Cm", "CY", "Cl", "Cn"),
     extra_case_variables={"lateral_aero": ("vtail_position",)},
     value_search=DYNAMIC_VALUE_SEARCH,
     flight_region_share={"longitudinal_aero": 0.3},

@@ -297,7 +297,13 @@ def train_and_track(
         }
         search = policy.search(output, scale) or scale
         _log_parent(
-            client, parent_id, summary, scale, fit["history"], search, slope_params(policy, output)
+            client,
+            parent_id,
+            summary,
+            scale,
+            fit["history"],
+            search,
+            slope_params(policy, output) | champion_params(policy, output),
         )
         with tempfile.TemporaryDirectory() as folder:
             root = Path(folder)
@@ -410,6 +416,7 @@ def policy_search(
             progress=progress,
             base_slope_weight=policy.base_slope_weight(output),
             base_slope_region=policy.base_slope_region(output),
+            champion=policy.champion(output),
             base_search=_grid(policy.structured_base_search),
             **grid,
             **common,
@@ -484,6 +491,12 @@ def slope_params(policy: TrainingPolicy, output: str) -> dict[str, str]:
     if policy.slope_weight(output) > 0:
         params["slope_weight"] = str(policy.slope_weight(output))
     return params
+
+
+def champion_params(policy: TrainingPolicy, output: str) -> dict[str, str]:
+    """The MLflow parameter that says how `output`'s champion was made from its search, where it
+    is not the paper's best retrain."""
+    return {"champion": "mean of the retrains"} if policy.champion(output) == "mean" else {}
 
 
 def _log_parent(

@@ -342,7 +342,12 @@ in the approach region as well made the phugoid worse (9.0 and 19 % p90 on two s
 paper-scale rebuild with this profile gave 1.1 and 7.0 %, 0.32 and 0.43 deg, and an approach
 short-period damping error p90 of 0.027 (goal 0.02, 0.015-0.020 offline): the retrains' spread
 is as large as the goals' margins. Learning the slopes on the region's 540 cases instead of all
-4,050 cut Cm's training step from 496 s to 265 s in the rebuild.
+4,050 cut Cm's training step from 496 s to 265 s in the rebuild. Cm's, CY's, Cl's and Cn's
+champions are the mean of their three retrains (`structured_mean_outputs`, network.mean_network),
+which averages the retrains' fit errors out: on that rebuild's own retrains the cruise phugoid
+frequency error p90 fell from 7.0 to 5.1 %, the approach short-period damping error p90 from 0.027
+to 0.013 and the cruise dutch-roll frequency error p90 from 3.0 to 1.5 % (CL's mean: 5.9 % for
+the phugoid; CDi's: a trim throttle error p90 of 0.042 against 0.030, so both keep their best).
 Measured on the paper-scale training sets: Cn_beta in symmetric flight to
 R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structured terms' three
 retrains run in float32, as their search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh

@@ -8,12 +8,14 @@ A trial trains one output's networks as the rebuild does (`tracked_training.poli
 state's own training set and the dynamic profile), with the policy changed as the trial says. Its
 champion (the search's best network) is swapped into the state's stored `dynamic_model_validation`,
 whose network side is recomputed (`validation.renew_network_side`; the physics side is the
-stored one). The trials (Cm's base term and its alpha and Mach slopes):
+stored one). The trials (Cm's base term and its alpha and Mach slopes; its champion the best
+retrain, the paper's rule, unless said):
 
 - `values`: the values alone;
-- `everywhere`: the slopes at every case, weight 0.03 (the default until the cruise region);
-- `cruise`: the slopes in training_policy.CRUISE_SLOPE_REGION, weight 0.003 (the default);
-- `cruise-0.01`, `cruise-0.03`: the same region at a larger weight.
+- `everywhere`: the slopes at every case, weight 0.03 (the default before the cruise region);
+- `cruise-best`: the slopes in training_policy.CRUISE_SLOPE_REGION, weight 0.003;
+- `cruise`: the same, the champion the mean of the retrains (the profile itself);
+- `cruise-0.01`, `cruise-0.03`: the region at a larger weight.
 
 `--seed-offset` adds to every search seed (a trial's spread from seed to seed). Torch gets the
 threads a rebuild's training step gets (`concurrency.share_cores`), so that `cruise` at offset 0
@@ -45,15 +47,23 @@ from vehicle_assets.orchestration.tracked_training import policy_search
 
 OUTPUT = "Cm"
 EXPERIMENT = "training_trials"
+BEST = {
+    "structured_mean_outputs": tuple(
+        o for o in DYNAMIC_TRAINING_POLICY.structured_mean_outputs if o != OUTPUT
+    )
+}
+"""Cm's champion by the paper's rule, the best retrain (the profile's own: their mean)."""
 TRIALS: dict[str, dict] = {
-    "values": {"structured_base_slope_weight": {}, "structured_base_slope_region": {}},
+    "values": {"structured_base_slope_weight": {}, "structured_base_slope_region": {}, **BEST},
     "everywhere": {
         "structured_base_slope_weight": {OUTPUT: 0.03},
         "structured_base_slope_region": {},
+        **BEST,
     },
+    "cruise-best": BEST,
     "cruise": {},
-    "cruise-0.01": {"structured_base_slope_weight": {OUTPUT: 0.01}},
-    "cruise-0.03": {"structured_base_slope_weight": {OUTPUT: 0.03}},
+    "cruise-0.01": {"structured_base_slope_weight": {OUTPUT: 0.01}, **BEST},
+    "cruise-0.03": {"structured_base_slope_weight": {OUTPUT: 0.03}, **BEST},
 }
 """Each trial's changes to the dynamic profile (`cruise` is the profile itself)."""
 
@@ -99,6 +109,7 @@ def run_trial(name: str, seed_offset: int, stored: pd.DataFrame, champions: dict
         "seed_offset": seed_offset,
         "slope_weight": policy.base_slope_weight(OUTPUT),
         "slope_region": policy.base_slope_region(OUTPUT),
+        "champion": policy.champion(OUTPUT),
         "wall_s": round(wall, 1),
         "term_hidden_neurons": fit["term_hidden_neurons"],
         "validation": values,
@@ -128,6 +139,7 @@ def _log(result: dict) -> None:
         "seed_offset": result["seed_offset"],
         "slope_weight": result["slope_weight"],
         "slope_region": json.dumps(result["slope_region"]),
+        "champion": result["champion"],
         **{f"nh_{t}": h for t, h in result["term_hidden_neurons"].items()},
     }
     for key, value in params.items():

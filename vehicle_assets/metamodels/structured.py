@@ -447,7 +447,8 @@ def structured_search(
         best = assembled(lambda r: r.best)
     else:
         best = assembled(
-            lambda r: mean_network(r.ensemble), champion=f"mean of {retrains} retrains"
+            lambda r: mean_network(r.ensemble[:retrains]),
+            champion=f"mean of {retrains} retrains",
         )
     return StructuredSearchResult(
         best=best,

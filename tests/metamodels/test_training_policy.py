@@ -178,3 +178,22 @@ def test_the_dynamic_profiles_mean_champions():
     assert all(PAPER_TRAINING_POLICY.champion(o) == "best" for o in OUTPUT_SOURCES)
     with pytest.raises(ValueError, match=r"structured_mean_outputs \['CDi'\] are not structured"):
         TrainingPolicy(structured_outputs=("Cm",), structured_mean_outputs=("CDi",))
+
+
+def test_only_the_dynamic_profiles_cdi_is_fitted_to_its_square_root():
+    """CDi's value networks fit sqrt(CDi) in the dynamic profile; every other output, and every
+    paper network, its values. An unknown transform, or one on a structured or slope-weighted
+    output (whose terms and slopes are of the untransformed output), is refused by name."""
+    transformed = {
+        o: DYNAMIC_TRAINING_POLICY.output_transform(o)
+        for o in OUTPUT_SOURCES
+        if DYNAMIC_TRAINING_POLICY.output_transform(o) != "identity"
+    }
+    assert transformed == {"CDi": "sqrt"}
+    assert all(PAPER_TRAINING_POLICY.output_transform(o) == "identity" for o in OUTPUT_SOURCES)
+    with pytest.raises(ValueError, match=r"output_transforms: CDi's 'cube' is not one of"):
+        TrainingPolicy(output_transforms={"CDi": "cube"})
+    with pytest.raises(ValueError, match=r"output_transforms \['Cm'\]: a structured"):
+        TrainingPolicy(structured_outputs=("Cm",), output_transforms={"Cm": "sqrt"})
+    with pytest.raises(ValueError, match=r"output_transforms \['CDi'\]: a structured or slope"):
+        TrainingPolicy(slope_weight_by_output={"CDi": 0.1}, output_transforms={"CDi": "log"})

@@ -14,7 +14,7 @@ from vehicle_assets.metamodels.datasets import OUTPUT_SOURCES, arrays
 from vehicle_assets.metamodels.training_policy import DYNAMIC_TRAINING_POLICY
 from vehicle_assets.orchestration import registry
 from vehicle_assets.orchestration.scale import profile
-from vehicle_assets.orchestration.tracked_training import slope_params
+from vehicle_assets.orchestration.tracked_training import slope_params, transform_params
 
 SMOKE = profile("smoke")
 
@@ -129,6 +129,10 @@ def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home, tmp_path):
         assert parent.info.status == "FINISHED"
         summary = _value(smoke_home, f"network_{parent.data.tags['output']}")
         assert parent.data.metrics["validation_mae"] == pytest.approx(summary["validation_mae"])
+        transform = DYNAMIC_TRAINING_POLICY.output_transform(parent.data.tags["output"])
+        assert summary["output_transform"] == transform
+        named = {k: v for k, v in parent.data.params.items() if k == "output_transform"}
+        assert named == transform_params(DYNAMIC_TRAINING_POLICY, parent.data.tags["output"])
         children = client.search_runs(
             [experiment.experiment_id], f"tags.mlflow.parentRunId = '{parent.info.run_id}'"
         )
@@ -152,11 +156,15 @@ def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home, tmp_path):
 def test_champions_load_without_pickles_and_reproduce_their_validation_error(
     smoke_rebuild, smoke_home
 ):
+    """Each champion (CDi's fitted to sqrt(CDi) and read back through its square) predicts the
+    validation cases with the MAE its summary logged, on the output's own scale."""
     client = _client(smoke_home)
-    for output in ("CL", "Cn", "thrust", "empty_weight"):
+    for output in ("CL", "Cn", "CDi", "thrust", "empty_weight"):
         version = client.get_model_version_by_alias(f"vehicle_assets.{output}", "champion")
         assert version.tags["output"] == output
         model = registry.load_champion(output)
+        if not DYNAMIC_TRAINING_POLICY.structured(output):
+            assert model.output_transform == DYNAMIC_TRAINING_POLICY.output_transform(output)
         training_set = _value(smoke_home, f"training_set_{output}")
         X_val, y_val, names = arrays(training_set, "validation")
         assert model.input_names == names

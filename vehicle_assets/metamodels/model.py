@@ -8,6 +8,11 @@ Loading refuses a model that could only fail later, far from its files (a NaN tr
 singular Jacobian): `ModelIntegrityError` names the file and what is wrong with it. The metadata
 carries SHA-256 checksums of the weights and of the fields that define the model, so an edited or
 swapped file is caught even when every value in it is plausible.
+
+A model may have an output transformation (metamodels.output_transforms): its network was fitted
+to g(y), and predict and predict_torch return g's inverse of the network's output. The metadata
+records it as `output_transform`, checksummed with the defining fields, and only where it is not
+the identity, so that every model saved before it existed keeps its checksum.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from vehicle_assets.metamodels.network import MapMinMax, Network
+from vehicle_assets.metamodels.output_transforms import IDENTITY, check_transform, inverse
 
 FORMAT = "vehicle_assets.metamodels.Model"
 FORMAT_VERSION = 1
@@ -38,6 +44,9 @@ DEFINING_FIELDS = (
     "y_scaling",
 )
 """The metadata fields that define what the weights compute (checksummed with them)."""
+TRANSFORM_FIELD = "output_transform"
+"""The metadata field of a model's output transformation: written, and checksummed with
+DEFINING_FIELDS, only where it is not the identity (absent: the identity)."""
 NETWORK_ARRAYS = ("W1", "b1", "W2", "b2")
 
 
@@ -71,6 +80,8 @@ def weights_checksum(arrays: Mapping[str, np.ndarray]) -> str:
 def definition_checksum(meta: Mapping[str, Any]) -> str:
     """SHA-256 of the defining metadata fields as canonical JSON (sorted keys, no spaces)."""
     fields = {key: meta.get(key) for key in DEFINING_FIELDS}
+    if TRANSFORM_FIELD in meta:
+        fields[TRANSFORM_FIELD] = meta[TRANSFORM_FIELD]
     text = json.dumps(fields, sort_keys=True, separators=(",", ":"), allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -91,7 +102,8 @@ class Model:
     """`network` with `input_names` (its column order) and `output_name`.
 
     predict(frame) takes a DataFrame (or mapping of columns) with the named inputs; predict_torch(x)
-    takes a (..., k) tensor in input_names order, physical units, and is differentiable.
+    takes a (..., k) tensor in input_names order, physical units, and is differentiable. Both
+    return `output_transform`'s inverse of the network's output (the identity: the output).
     """
 
     def __init__(
@@ -100,6 +112,7 @@ class Model:
         input_names: Sequence[str],
         output_name: str,
         metadata: Mapping[str, Any] | None = None,
+        output_transform: str = IDENTITY,
     ) -> None:
         names = [str(n) for n in input_names]
         if len(names) != network.n_inputs:
@@ -112,10 +125,15 @@ class Model:
         self.input_names = names
         self.output_name = str(output_name)
         self.metadata = dict(metadata or {})
+        self.output_transform = check_transform(output_transform)
 
     def __repr__(self) -> str:
+        transform = (
+            "" if self.output_transform == IDENTITY else f", transform={self.output_transform!r}"
+        )
         return (
-            f"Model({self.output_name!r}, hidden={self.network.hidden}, inputs={self.input_names})"
+            f"Model({self.output_name!r}, hidden={self.network.hidden}, "
+            f"inputs={self.input_names}{transform})"
         )
 
     def _matrix(self, frame: Any) -> np.ndarray:
@@ -123,13 +141,13 @@ class Model:
 
     def predict(self, frame: pd.DataFrame | Mapping | np.ndarray) -> np.ndarray:
         """Predictions (n,) for the named input columns of `frame` (or an (n, k) array)."""
-        return self.network.predict(self._matrix(frame))
+        return inverse(self.output_transform, self.network.predict(self._matrix(frame)))
 
     __call__ = predict
 
     def predict_torch(self, x: Any) -> Any:
         """Differentiable prediction (...,) for x (..., k) in input_names order, physical units."""
-        return self.network.predict_torch(x)
+        return inverse(self.output_transform, self.network.predict_torch(x))
 
     def save(self, directory: str | Path) -> Path:
         """Write weights.npz and metadata.json into `directory` (created if needed); the metadata
@@ -163,6 +181,8 @@ class Model:
             "info": _jsonable(net.info),
             "metadata": _jsonable(self.metadata),
         }
+        if self.output_transform != IDENTITY:
+            meta[TRANSFORM_FIELD] = self.output_transform
         as_read_back = json.loads(json.dumps(meta, allow_nan=True))
         meta[CHECKSUM_KEY] = {
             "weights": weights_checksum(arrays),
@@ -202,7 +222,13 @@ class Model:
             info=meta.get("info", {}),
         )
         try:
-            return cls(network, meta["input_names"], meta["output_name"], meta.get("metadata", {}))
+            return cls(
+                network,
+                meta["input_names"],
+                meta["output_name"],
+                meta.get("metadata", {}),
+                meta.get(TRANSFORM_FIELD, IDENTITY),
+            )
         except ValueError as error:
             raise ModelIntegrityError(f"{meta_file}: {error}") from error
 

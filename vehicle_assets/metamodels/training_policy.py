@@ -20,6 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
+from vehicle_assets.metamodels.output_transforms import IDENTITY, OUTPUT_TRANSFORMS
 from vehicle_assets.metamodels.outputs import VALUES_AT_ZERO
 from vehicle_assets.metamodels.trainers import TRAINING_ALGORITHMS
 
@@ -91,7 +92,10 @@ class TrainingPolicy:
     ones above and the scale profile's (`ValueSearch`);
     flight_region_share: per case kind, flight-region cases (design_space.FLIGHT_REGIONS) added
     to its Table 1 sample, as a share of that sample's size; flight_region_outputs: the outputs
-    whose networks also train on them (the others' training sets keep them unused).
+    whose networks also train on them (the others' training sets keep them unused);
+    output_transforms: value outputs (not structured, not slope-weighted) whose networks are
+    fitted to a transformation of their target (metamodels.output_transforms, e.g. "sqrt"), their
+    Nh search and best retrain chosen on it, and read back through its inverse.
     """
 
     name: str = "paper"
@@ -115,6 +119,7 @@ class TrainingPolicy:
     value_search: Mapping[str, ValueSearch] = field(default_factory=dict)
     flight_region_share: Mapping[str, float] = field(default_factory=dict)
     flight_region_outputs: tuple[str, ...] = ()
+    output_transforms: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         weights = self.structured_base_slope_weight
@@ -164,6 +169,20 @@ class TrainingPolicy:
         both = sorted(set(self.structured_outputs) & set(self.value_search))
         if both:
             raise ValueError(f"structured outputs {both} cannot have a value_search")
+        for output, transform in self.output_transforms.items():
+            if transform not in OUTPUT_TRANSFORMS:
+                raise ValueError(
+                    f"output_transforms: {output}'s {transform!r} is not one of "
+                    f"{list(OUTPUT_TRANSFORMS)}"
+                )
+        both = sorted(
+            set(self.output_transforms) & {*self.structured_outputs, *self.slope_weight_by_output}
+        )
+        if both:
+            raise ValueError(
+                f"output_transforms {both}: a structured or slope-weighted output cannot have "
+                f"an output transform (its terms and slopes are of the untransformed output)"
+            )
 
     def retrain_precision(self, output: str) -> str:
         """The floating-point type ("float64" or "float32") `output`'s retrained networks train
@@ -210,6 +229,11 @@ class TrainingPolicy:
         """How `output`'s champion is made from its search (structured.CHAMPIONS): "mean" of the
         retrains for the structured_mean_outputs, else the "best" of them."""
         return "mean" if output in self.structured_mean_outputs else "best"
+
+    def output_transform(self, output: str) -> str:
+        """The transformation `output`'s value networks are fitted to (output_transforms's,
+        "identity" where it names none)."""
+        return self.output_transforms.get(output, IDENTITY)
 
     def slope_weight(self, output: str) -> float:
         """The weight of `output`'s slopes in its networks' loss (0: values only)."""
@@ -311,6 +335,7 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     value_search=DYNAMIC_VALUE_SEARCH,
     flight_region_share={"longitudinal_aero": 0.3},
     flight_region_outputs=("CDi", "CL", "Cm"),
+    output_transforms={"CDi": "sqrt"},
 )
 """The default: the lateral coefficients as structured metamodels of their stability and control
 derivatives (the dutch roll, roll and spiral modes depend on those, not on the values), each
@@ -348,6 +373,16 @@ which averages the retrains' fit errors out: on that rebuild's own retrains the 
 frequency error p90 fell from 7.0 to 5.1 %, the approach short-period damping error p90 from 0.027
 to 0.013 and the cruise dutch-roll frequency error p90 from 3.0 to 1.5 % (CL's mean: 5.9 % for
 the phugoid; CDi's: a trim throttle error p90 of 0.042 against 0.030, so both keep their best).
+CDi's value networks are fitted to sqrt(CDi) (`output_transforms`; metamodels.output_transforms).
+The whole trim-throttle error at cruise is CDi's: the physics-backed vehicle with only its CDi
+swapped for the network's gives a p90 of 0.0302, against 0.0006 for CDf's network and 0.0001 for
+thrust's. The network's cruise CDi was low by 1.8 % of the drag on average. Fitting sqrt(CDi) halved
+the fit's error on the cruise flight-region cases (MAE 5.0e-4 to 2.4-2.8e-4). In the paper-scale
+rebuild it cut the cruise phugoid damping error p90 from 0.0087 to 0.0017 and the trim throttle
+error p90 from 0.030 to 0.026, with validation R 0.99942 (values: 0.99959) and a validation MAE of
+0.00154 (0.00131). Offline, on other seeds and Nh up to 40, the throttle p90 was 0.026-0.027.
+log(CDi) reached 0.017-0.028 but its R of 0.995-0.996 fails the values goal. 1,200 more cruise
+cases gave 0.033 with the values fitted, and 0.021 with sqrt (one seed).
 Measured on the paper-scale training sets: Cn_beta in symmetric flight to
 R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structured terms' three
 retrains run in float32, as their search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh

@@ -32,6 +32,7 @@ from vehicle_assets.metamodels.error_metrics import error_metrics, error_metrics
 from vehicle_assets.metamodels.error_model import error_figure
 from vehicle_assets.metamodels.model import Model
 from vehicle_assets.metamodels.nh_search import NhSearchResult, nh_search
+from vehicle_assets.metamodels.output_transforms import IDENTITY, forward
 from vehicle_assets.metamodels.structured import structured_search
 from vehicle_assets.metamodels.structured import term_name as structured_term_name
 from vehicle_assets.metamodels.trainers import SlopeTargets
@@ -270,6 +271,7 @@ def train_and_track(
             "output": output,
             "training_profile": policy.name,
             "structure": fit["structure"],
+            "output_transform": policy.output_transform(output),
             "hidden_neurons": fit["hidden_neurons"],
             "term_hidden_neurons": fit["term_hidden_neurons"],
             "term_validation_r": fit["term_validation_r"],
@@ -303,7 +305,9 @@ def train_and_track(
             scale,
             fit["history"],
             search,
-            slope_params(policy, output) | champion_params(policy, output),
+            slope_params(policy, output)
+            | champion_params(policy, output)
+            | transform_params(policy, output),
         )
         with tempfile.TemporaryDirectory() as folder:
             root = Path(folder)
@@ -447,11 +451,12 @@ def policy_search(
         columns, values = slope_arrays(training_set, "train")
         slopes = SlopeTargets(tuple(columns), values, weight)
         slopes_val = slope_arrays(training_set, "validation")[1]
+    transform = policy.output_transform(output)
     result = nh_search(
         X,
-        y,
+        forward(transform, y, f"{output}'s training targets"),
         X_val,
-        y_val,
+        forward(transform, y_val, f"{output}'s validation targets"),
         seed=policy.seed(output),
         input_names=names,
         output_name=output,
@@ -462,8 +467,8 @@ def policy_search(
         **common,
     )
     return {
-        "best": Model(result.best, names, output, {}),
-        "ensemble": [Model(m, names, output, {}) for m in result.ensemble],
+        "best": Model(result.best, names, output, {}, transform),
+        "ensemble": [Model(m, names, output, {}, transform) for m in result.ensemble],
         "structure": "values and slopes" if slopes is not None else "values",
         "hidden_neurons": int(result.optimum_hidden),
         "term_hidden_neurons": {},
@@ -497,6 +502,13 @@ def champion_params(policy: TrainingPolicy, output: str) -> dict[str, str]:
     """The MLflow parameter that says how `output`'s champion was made from its search, where it
     is not the paper's best retrain."""
     return {"champion": "mean of the retrains"} if policy.champion(output) == "mean" else {}
+
+
+def transform_params(policy: TrainingPolicy, output: str) -> dict[str, str]:
+    """The MLflow parameter that names the transformation `output`'s networks were fitted to,
+    where it is not the identity."""
+    transform = policy.output_transform(output)
+    return {} if transform == IDENTITY else {"output_transform": transform}
 
 
 def _log_parent(

@@ -132,6 +132,7 @@ def network_metadata(summary: dict, mlflow: MLflowTracking) -> dict:
     return {
         "training_profile": summary.get("training_profile", "paper"),
         "structure": summary.get("structure", "values"),
+        "output_transform": summary.get("output_transform", "identity"),
         "hidden_neurons": summary["hidden_neurons"],
         **shown,
         "model_version": summary["model_version"],

@@ -381,7 +381,7 @@ the fit's error on the cruise flight-region cases (MAE 5.0e-4 to 2.4-2.8e-4). In
 rebuild it cut the cruise phugoid damping error p90 from 0.0087 to 0.0017 and the trim throttle
 error p90 from 0.030 to 0.026, with validation R 0.99942 (values: 0.99959) and a validation MAE of
 0.00154 (0.00131). Offline, on other seeds and Nh up to 40, the throttle p90 was 0.026-0.027.
-log(CDi) reached 0.017-0.028 but its R of 0.995-0.996 fails the values goal. 1,200 more cruise
+log(CDi) reached 0.017-0.028 but its R of 0.994-0.996 fails the values goal. 1,200 more cruise
 cases gave 0.033 with the values fitted, and 0.021 with sqrt (one seed).
 Measured on the paper-scale training sets: Cn_beta in symmetric flight to
 R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structured terms' three

@@ -382,7 +382,14 @@ rebuild it cut the cruise phugoid damping error p90 from 0.0087 to 0.0017 and th
 error p90 from 0.030 to 0.026, with validation R 0.99942 (values: 0.99959) and a validation MAE of
 0.00154 (0.00131). Offline, on other seeds and Nh up to 40, the throttle p90 was 0.026-0.027.
 log(CDi) reached 0.017-0.028 but its R of 0.994-0.996 fails the values goal. 1,200 more cruise
-cases gave 0.033 with the values fitted, and 0.021 with sqrt (one seed).
+cases gave 0.033 with the values fitted, and 0.021 with sqrt (one seed). What is left is a bias at
+flap 0, the edge of Table 1's flap range, where cruise is flown and no training case lies (the
+cruise region spreads its cases over flap 0-2 deg): on fresh cruise cases the CDi network is 4.1 %
+low at flap 0 and 0.6 % high at flap 2 (benchmarks/error_sources.py: on the 60 cruise trim states
+it is low on every design, by 7 % of CDi). Holding the cruise region's cases at flap 0 gave a
+throttle p90 of 0.015-0.017 offline (CDi alone) and 0.021 in a full rebuild, where it also moved
+CL's and Cm's networks and the cruise phugoid frequency error p90 from 5.2 to 6.3 %; it is not
+the default.
 Measured on the paper-scale training sets: Cn_beta in symmetric flight to
 R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structured terms' three
 retrains run in float32, as their search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh

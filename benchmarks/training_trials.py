@@ -2,20 +2,26 @@
 on `dynamic_model_validation` as well as on validation MAE. Prints JSON.
 
     VEHICLE_ASSETS_HOME=<a finished paper-scale rebuild> python benchmarks/training_trials.py \
-        [--trial cruise --trial values ...] [--seed-offset 0]
+        [--output Cm] [--trial cruise --trial values ...] [--seed-offset 0]
 
 A trial trains one output's networks as the rebuild does (`tracked_training.policy_search`, the
 state's own training set and the dynamic profile), with the policy changed as the trial says. Its
 champion (the search's best network) is swapped into the state's stored `dynamic_model_validation`,
 whose network side is recomputed (`validation.renew_network_side`; the physics side is the
-stored one). The trials (Cm's base term and its alpha and Mach slopes; its champion the best
-retrain, the paper's rule, unless said):
+stored one). The trials of `--output Cm` (its base term and its alpha and Mach slopes; its
+champion the best retrain, the paper's rule, unless said):
 
 - `values`: the values alone;
 - `everywhere`: the slopes at every case, weight 0.03 (the default before the cruise region);
 - `cruise-best`: the slopes in training_policy.CRUISE_SLOPE_REGION, weight 0.003;
 - `cruise`: the same, the champion the mean of the retrains (the profile itself);
 - `cruise-0.01`, `cruise-0.03`: the region at a larger weight.
+
+The trials of `--output CDi` (its output transformation, metamodels.output_transforms):
+
+- `values`: CDi itself;
+- `sqrt`: sqrt(CDi) (the profile itself);
+- `log`: log(CDi).
 
 `--seed-offset` adds to every search seed (a trial's spread from seed to seed). Torch gets the
 threads a rebuild's training step gets (`concurrency.share_cores`), so that `cruise` at offset 0
@@ -45,27 +51,33 @@ from vehicle_assets.orchestration.resources import retry_locked
 from vehicle_assets.orchestration.scale import profile
 from vehicle_assets.orchestration.tracked_training import policy_search
 
-OUTPUT = "Cm"
 EXPERIMENT = "training_trials"
 BEST = {
     "structured_mean_outputs": tuple(
-        o for o in DYNAMIC_TRAINING_POLICY.structured_mean_outputs if o != OUTPUT
+        o for o in DYNAMIC_TRAINING_POLICY.structured_mean_outputs if o != "Cm"
     )
 }
 """Cm's champion by the paper's rule, the best retrain (the profile's own: their mean)."""
-TRIALS: dict[str, dict] = {
-    "values": {"structured_base_slope_weight": {}, "structured_base_slope_region": {}, **BEST},
-    "everywhere": {
-        "structured_base_slope_weight": {OUTPUT: 0.03},
-        "structured_base_slope_region": {},
-        **BEST,
+TRIALS: dict[str, dict[str, dict]] = {
+    "Cm": {
+        "values": {"structured_base_slope_weight": {}, "structured_base_slope_region": {}, **BEST},
+        "everywhere": {
+            "structured_base_slope_weight": {"Cm": 0.03},
+            "structured_base_slope_region": {},
+            **BEST,
+        },
+        "cruise-best": BEST,
+        "cruise": {},
+        "cruise-0.01": {"structured_base_slope_weight": {"Cm": 0.01}, **BEST},
+        "cruise-0.03": {"structured_base_slope_weight": {"Cm": 0.03}, **BEST},
     },
-    "cruise-best": BEST,
-    "cruise": {},
-    "cruise-0.01": {"structured_base_slope_weight": {OUTPUT: 0.01}, **BEST},
-    "cruise-0.03": {"structured_base_slope_weight": {OUTPUT: 0.03}, **BEST},
+    "CDi": {
+        "values": {"output_transforms": {}},
+        "sqrt": {},
+        "log": {"output_transforms": {"CDi": "log"}},
+    },
 }
-"""Each trial's changes to the dynamic profile (`cruise` is the profile itself)."""
+"""Per output, each trial's changes to the dynamic profile (`cruise` and `sqrt`: the profile)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,22 +90,24 @@ class _OffsetPolicy(TrainingPolicy):
         return TrainingPolicy.seed(output) + self.seed_offset
 
 
-def run_trial(name: str, seed_offset: int, stored: pd.DataFrame, champions: dict) -> dict:
+def run_trial(
+    output: str, name: str, seed_offset: int, stored: pd.DataFrame, champions: dict
+) -> dict:
     """Train the trial's networks, renew the validation's network side on them, and log both."""
     base = {
         f.name: getattr(DYNAMIC_TRAINING_POLICY, f.name) for f in dataclasses.fields(TrainingPolicy)
     }
-    policy = _OffsetPolicy(**(base | TRIALS[name]), seed_offset=seed_offset)
-    frame = pd.read_parquet(data_dir() / f"training_set_{OUTPUT}.parquet")
+    policy = _OffsetPolicy(**(base | TRIALS[output][name]), seed_offset=seed_offset)
+    frame = pd.read_parquet(data_dir() / f"training_set_{output}.parquet")
     X, y, names = arrays(frame, "train")
     X_val, y_val, _ = arrays(frame, "validation")
     start = time.perf_counter()
     fit = policy_search(
-        OUTPUT, frame, X, y, X_val, y_val, names, profile("paper"), policy, lambda s, i: None
+        output, frame, X, y, X_val, y_val, names, profile("paper"), policy, lambda s, i: None
     )
     wall = time.perf_counter() - start
     values = error_metrics(y_val, fit["best"].predict(X_val))
-    renewed = validation.renew_network_side(stored, champions | {OUTPUT: fit["best"]})
+    renewed = validation.renew_network_side(stored, champions | {output: fit["best"]})
     dynamics = {}
     for condition, part in validation.by_condition(renewed).items():
         table = validation.error_table(part)
@@ -105,12 +119,15 @@ def run_trial(name: str, seed_offset: int, stored: pd.DataFrame, champions: dict
             "misses": sorted(validation.threshold_misses(part)),
         }
     result = {
+        "output": output,
         "trial": name,
         "seed_offset": seed_offset,
-        "slope_weight": policy.base_slope_weight(OUTPUT),
-        "slope_region": policy.base_slope_region(OUTPUT),
-        "champion": policy.champion(OUTPUT),
+        "slope_weight": policy.base_slope_weight(output),
+        "slope_region": policy.base_slope_region(output),
+        "champion": policy.champion(output),
+        "output_transform": policy.output_transform(output),
         "wall_s": round(wall, 1),
+        "hidden_neurons": fit["hidden_neurons"],
         "term_hidden_neurons": fit["term_hidden_neurons"],
         "validation": values,
         "dynamics": dynamics,
@@ -129,8 +146,8 @@ def _log(result: dict) -> None:
     run = retry_locked(
         lambda: client.create_run(
             experiment,
-            run_name=f"{OUTPUT} {result['trial']} +{result['seed_offset']}",
-            tags={"output": OUTPUT, "kind": "training_trial", "trial": result["trial"]},
+            run_name=f"{result['output']} {result['trial']} +{result['seed_offset']}",
+            tags={"output": result["output"], "kind": "training_trial", "trial": result["trial"]},
         )
     )
     run_id = run.info.run_id
@@ -140,6 +157,8 @@ def _log(result: dict) -> None:
         "slope_weight": result["slope_weight"],
         "slope_region": json.dumps(result["slope_region"]),
         "champion": result["champion"],
+        "output_transform": result["output_transform"],
+        "hidden_neurons": result["hidden_neurons"],
         **{f"nh_{t}": h for t, h in result["term_hidden_neurons"].items()},
     }
     for key, value in params.items():
@@ -157,15 +176,20 @@ def _log(result: dict) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trial", action="append", choices=sorted(TRIALS))
+    parser.add_argument("--output", default="Cm", choices=sorted(TRIALS))
+    parser.add_argument("--trial", action="append", help="a trial of --output (default: all)")
     parser.add_argument("--seed-offset", type=int, default=0)
     args = parser.parse_args()
+    unknown = sorted(set(args.trial or ()) - set(TRIALS[args.output]))
+    if unknown:
+        known = list(TRIALS[args.output])
+        parser.error(f"--output {args.output} has no trials {unknown}; its trials: {known}")
     share_cores()
     stored = pd.read_parquet(data_dir() / "dynamic_model_validation.parquet")
     record = json.loads((data_dir() / "parametric_dynamic_model.json").read_text())
     champions = load_versions(record["champion_versions"])
-    trials = args.trial or list(TRIALS)
-    results = [run_trial(name, args.seed_offset, stored, champions) for name in trials]
+    trials = args.trial or list(TRIALS[args.output])
+    results = [run_trial(args.output, name, args.seed_offset, stored, champions) for name in trials]
     print(json.dumps(results, indent=1, default=str))
 
 

@@ -18,7 +18,6 @@ the stored physics side, as the validation takes them: median and p90 of every c
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 from typing import Any
 
@@ -31,6 +30,7 @@ from vehicle_assets.dynamics import validation
 from vehicle_assets.dynamics.analysis import analyse_vehicle
 from vehicle_assets.orchestration.home import data_dir
 from vehicle_assets.orchestration.registry import load_versions
+from vehicle_assets.physics import sizing
 
 DEFAULT_SWAPS = (
     "",
@@ -67,13 +67,7 @@ class SwappedSources:
 
     def repeat(self, k: int, n: int) -> SwappedSources:
         """k stacked copies of the n cases, as PhysicsSources.repeat gives them."""
-        networks = copy.copy(self.networks)
-        networks.design = {
-            name: column if column.numel() == 1 else torch.broadcast_to(column, (n,)).repeat(k)
-            for name, column in self.networks.design.items()
-        }
-        networks.n_rows = k * n
-        return SwappedSources(self.physics.repeat(k, n), networks, self.swapped)
+        return SwappedSources(self.physics.repeat(k, n), self.networks.repeat(k, n), self.swapped)
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.physics, name)
@@ -84,8 +78,6 @@ def swapped_errors(part: pd.DataFrame, champions: dict, swaps: list[str]) -> dic
     condition = {c.name: c for c in validation.VALIDATION_CONDITIONS}[part["condition"].iloc[0]]
     designs = part[[c for c in part.columns if c in DESIGN_VARIABLES]]
     reference = validation._reference(designs)
-    from vehicle_assets.physics import sizing
-
     sized = sizing.size_batch(designs)
     networks = validation.network_vehicle(
         designs, champions, condition, reference=reference
@@ -97,28 +89,19 @@ def swapped_errors(part: pd.DataFrame, champions: dict, swaps: list[str]) -> dic
         sources = SwappedSources(vehicle.aero.networks, networks, swapped)
         vehicle.aero.networks = sources
         vehicle.propulsion.networks = sources
-        flown = analyse_vehicle(vehicle, condition).add_suffix("_network")
-        frame = part.copy()
-        for column in flown.columns:
-            frame[column] = flown[column].to_numpy()
-        frame["valid"] = frame["valid_network"].astype(bool) & frame["valid_physics"].astype(bool)
+        frame = validation.with_network_side(part, analyse_vehicle(vehicle, condition))
         table = validation.error_table(frame)
-        out[swap or "physics"] = {
-            "trimmed_both": int(frame["valid"].sum()),
-            "errors": {
-                metric: {
-                    "median": float(table.loc[metric, f"median_{kind}"]),
-                    "p90": float(table.loc[metric, f"p90_{kind}"]),
-                    "mean_signed": float(
-                        np.nanmean(frame[f"{metric}_network"] - frame[f"{metric}_physics"])
-                    )
-                    if kind == "abs"
-                    else None,
-                }
-                for metric in table.index
-                for kind in ["rel" if metric in validation.RELATIVE_METRICS else "abs"]
-            },
-        }
+        errors = {}
+        for metric in table.index:
+            relative = metric in validation.RELATIVE_METRICS
+            kind = "rel" if relative else "abs"
+            signed = frame[f"{metric}_network"] - frame[f"{metric}_physics"]
+            errors[metric] = {
+                "median": float(table.loc[metric, f"median_{kind}"]),
+                "p90": float(table.loc[metric, f"p90_{kind}"]),
+                "mean_signed": None if relative else float(np.nanmean(signed)),
+            }
+        out[swap or "physics"] = {"trimmed_both": int(frame["valid"].sum()), "errors": errors}
     return out
 
 

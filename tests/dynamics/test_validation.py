@@ -237,3 +237,23 @@ def test_renewing_the_network_side_swaps_in_other_networks(more_thrust):
     assert validation.threshold_misses(swapped) == {}
     with pytest.raises(ValueError, match=r"conditions \['cruise'\] are not among \[\]"):
         validation.renew_network_side(more_thrust, truth, conditions=())
+
+
+def test_a_network_set_repeated_predicts_its_cases_stacked(designs):
+    """_NetworkSet.repeat(k, n), as a physics-backed vehicle's central differences stack the
+    cases: every output at k stacked copies of the n cases equals the n cases' predictions
+    repeated k times, exactly."""
+    vehicle = validation.network_vehicle(designs, _models(), CRUISE)
+    networks, n, k = vehicle.aero.networks, len(designs), 3
+    rng = np.random.default_rng(2)
+    operating = {
+        name: torch.as_tensor(rng.uniform(v.low, v.high, n), dtype=torch.float64)
+        for name, v in design_space.OPERATING_VARIABLES.items()
+    }
+    stacked = {name: column.repeat(k) for name, column in operating.items()}
+    repeated = networks.repeat(k, n)
+    for output in ("CL", "CDi", "Cm", "Cn", "thrust", "gross_weight"):
+        expected = networks.predict(output, operating, n).repeat(k)
+        torch.testing.assert_close(
+            repeated.predict(output, stacked, k * n), expected, rtol=0, atol=0
+        )

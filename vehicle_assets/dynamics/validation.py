@@ -229,13 +229,19 @@ def renew_network_side(
         condition = known[name]
         designs = part[[c for c in part.columns if c in DESIGN_VARIABLES]]
         vehicle = network_vehicle(designs, metamodels, condition, reference=_reference(designs))
-        renewed = analyse_vehicle(vehicle, condition).add_suffix("_network")
-        out = part.copy()
-        for column in renewed.columns:
-            out[column] = renewed[column].to_numpy()
-        out["valid"] = out["valid_network"].astype(bool) & out["valid_physics"].astype(bool)
-        frames.append(out)
+        frames.append(with_network_side(part, analyse_vehicle(vehicle, condition)))
     return pd.concat(frames, ignore_index=True)
+
+
+def with_network_side(part: pd.DataFrame, analysed: pd.DataFrame) -> pd.DataFrame:
+    """`part` (one condition of a validate_designs frame) with its network columns replaced by
+    `analysed` (analyse_vehicle's frame of another vehicle, row for row) and `valid` recomputed;
+    the physics columns kept."""
+    out = part.copy()
+    for column, values in analysed.add_suffix("_network").items():
+        out[column] = values.to_numpy()
+    out["valid"] = out["valid_network"].astype(bool) & out["valid_physics"].astype(bool)
+    return out
 
 
 def by_condition(frame: pd.DataFrame) -> dict[str, pd.DataFrame]:

@@ -17,6 +17,7 @@ Models (the DESIGN section 4 protocols) take and return float64 torch tensors of
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -183,6 +184,21 @@ class _NetworkSet:
                     f"ensemble member of {output!r} = {idx.max()} outside [0, {size - 1}]"
                 )
             self.members[output] = idx
+
+    def repeat(self, k: int, n: int) -> _NetworkSet:
+        """This set for k stacked copies of its n cases (as physics_vehicle.PhysicsSources.repeat:
+        a physics-backed vehicle's central differences stack them), the models shared."""
+        repeated = copy.copy(self)
+        repeated.design = {
+            name: column if column.numel() == 1 else torch.broadcast_to(column, (n,)).repeat(k)
+            for name, column in self.design.items()
+        }
+        repeated.members = {
+            output: np.tile(np.broadcast_to(index, (n,)), k)
+            for output, index in self.members.items()
+        }
+        repeated.n_rows = k * n
+        return repeated
 
     def predict(self, output: str, operating: Mapping[str, torch.Tensor], n: int) -> torch.Tensor:
         if output not in self.models:

@@ -22,6 +22,12 @@ OUTPUT_TRANSFORMS: tuple[str, ...] = (IDENTITY, "sqrt", "log")
 """The transformations a Model's output may have: g(y) = y, sqrt(y) (y >= 0), log(y) (y > 0)."""
 
 _DOMAIN = {"sqrt": (np.greater_equal, "at least 0"), "log": (np.greater, "greater than 0")}
+_FORWARD = {IDENTITY: lambda y: y, "sqrt": np.sqrt, "log": np.log}
+_INVERSE = {
+    IDENTITY: lambda v: v,
+    "sqrt": lambda v: v * v,
+    "log": lambda v: v.exp() if hasattr(v, "exp") else np.exp(v),
+}
 
 
 def check_transform(name: object) -> str:
@@ -34,26 +40,18 @@ def check_transform(name: object) -> str:
 def forward(name: str, y: np.ndarray, what: str = "target") -> np.ndarray:
     """g(y): the values a network with output transform `name` is fitted to. A value outside
     g's domain raises a ValueError naming `what`, the smallest value and the domain."""
-    check_transform(name)
     y = np.asarray(y, dtype=float)
-    if name == IDENTITY:
-        return y
-    inside, domain = _DOMAIN[name]
-    finite = y[np.isfinite(y)]
-    if finite.size and not np.all(inside(finite, 0.0)):
-        raise ValueError(
-            f"{what}: output_transform {name!r} needs values {domain}; the smallest is "
-            f"{float(finite.min()):.6g}"
-        )
-    return np.sqrt(y) if name == "sqrt" else np.log(y)
+    if check_transform(name) in _DOMAIN:
+        inside, domain = _DOMAIN[name]
+        finite = y[np.isfinite(y)]
+        if finite.size and not np.all(inside(finite, 0.0)):
+            raise ValueError(
+                f"{what}: output_transform {name!r} needs values {domain}; the smallest is "
+                f"{float(finite.min()):.6g}"
+            )
+    return _FORWARD[name](y)
 
 
 def inverse(name: str, value: Any) -> Any:
     """g's inverse of a network's output, numpy or torch alike (differentiable in torch)."""
-    if name == IDENTITY:
-        return value
-    if name == "sqrt":
-        return value * value
-    if name == "log":
-        return value.exp() if hasattr(value, "exp") else np.exp(value)
-    raise ValueError(f"output_transform {name!r} is not one of {list(OUTPUT_TRANSFORMS)}")
+    return _INVERSE[check_transform(name)](value)

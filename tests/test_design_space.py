@@ -229,3 +229,46 @@ def test_flight_regions_refuse_an_airplane_no_region_overlaps():
         pytest.raises(ds.DesignSpaceError, match=r"flap_deg region \(0.0, 2.0\) against allowed"),
     ):
         ds.flight_region_bounds("longitudinal_aero")
+
+
+def test_clean_cruise_cases_hold_the_flaps_at_zero_inside_the_cruise_region():
+    """Every clean-cruise case has flap exactly 0 and its other operating variables inside the
+    region's bounds, every case inside Table 1 (validate), the design variables varied as in a
+    Table 1 sample, case ids after the flight-region cases'; same seed, same cases. The flight
+    regions, all of whose bounds are ranges, still draw their operating variables in one sample
+    over their bounds (region i with seed + 2 i + 1)."""
+    kind = "longitudinal_aero"
+    cases = ds.sample_clean_cruise_cases(kind, 120, seed=6)
+    start = ds.CLEAN_CRUISE_CASE_ID_START
+    assert start > ds.FLIGHT_REGION_CASE_ID_START + 10**5
+    assert cases["case_id"].tolist() == list(range(start, start + 120))
+    assert (cases["flap_deg"] == 0.0).all()
+    (bounds,) = ds.CLEAN_CRUISE_REGIONS[kind]
+    for name, (low, high) in bounds.items():
+        assert cases[name].between(low, high).all(), name
+        if low < high:
+            assert cases[name].std() > 0.2 * (high - low) / math.sqrt(12), name
+    for row in cases.drop(columns="case_id").to_dict("records"):
+        ds.validate(row)
+    assert cases["wing_span_ft"].std() > 0.2 * (140.0 - 100.0) / math.sqrt(12)
+    pd.testing.assert_frame_equal(cases, ds.sample_clean_cruise_cases(kind, 120, seed=6))
+    cruise = ds.FLIGHT_REGIONS[kind][0]
+    drawn = ds.sample(60, list(cruise), seed=6, bounds=cruise)
+    region = ds.sample_flight_region_cases(kind, 120, seed=5)
+    np.testing.assert_array_equal(region["mach"].to_numpy()[:60], drawn["mach"].to_numpy())
+
+
+def test_clean_cruise_refuses_an_airplane_whose_flaps_never_retract():
+    """Flap 0 outside the airplane's flap range leaves no clean cruise: the error names the
+    variable, the point and the allowed range."""
+    with (
+        ds.configured(_narrowed(flap_deg=(5.0, 30.0))),
+        pytest.raises(
+            ds.DesignSpaceError,
+            match=r"no clean-cruise region of 'longitudinal_aero'.*flap_deg region \(0.0, 0.0\) "
+            r"against allowed \[5.0, 30.0\]",
+        ),
+    ):
+        ds.sample_clean_cruise_cases("longitudinal_aero", 10)
+    with pytest.raises(ds.DesignSpaceError, match="'sizing' has no clean-cruise regions"):
+        ds.clean_cruise_bounds("sizing")

@@ -597,38 +597,100 @@ large flap and alpha effects and misses the cruise CDi by about a third (the tri
 FLIGHT_REGION_CASE_ID_START = 1_000_000
 """The first case_id of the flight-region cases, after any Table 1 sample's ids."""
 
+CLEAN_CRUISE_REGIONS: dict[str, tuple[dict[str, tuple[float, float]], ...]] = {
+    "longitudinal_aero": (
+        {
+            "mach": (0.5, 0.88),
+            "alpha_deg": (-2.0, 6.0),
+            "flap_deg": (0.0, 0.0),
+            "elevator_deg": (-8.0, 4.0),
+            "q_hat": (-0.005, 0.005),
+        },
+    ),
+}
+"""Clean cruise itself, per case kind: the cruise flight region with the flaps retracted (flap 0,
+the edge of Table 1's flap range, where every cruise trim is flown). The flight region spreads its
+cases over flap 0-2 deg, and a CDi network trained on them was 4.1 % low at flap 0 and 0.6 % high
+at flap 2 (issue 10); `sample_clean_cruise_cases` adds cases here for the outputs a training
+profile names (training_policy.TrainingPolicy.clean_cruise_outputs)."""
+CLEAN_CRUISE_CASE_ID_START = 2_000_000
+"""The first case_id of the clean-cruise cases, after the flight-region cases' ids."""
 
-def flight_region_bounds(kind: str) -> list[dict[str, tuple[float, float]]]:
-    """`kind`'s FLIGHT_REGIONS clipped to the airplane's allowed ranges (an aircraft config may
-    narrow them), less the regions that lie outside them: a region whose bound on any variable
-    does not overlap that variable's range is left out. DesignSpaceError names the kind and
-    the variables where no region is left."""
-    regions = FLIGHT_REGIONS.get(kind)
+
+def _regions_inside(
+    kind: str, table: Mapping[str, Sequence[Mapping[str, tuple[float, float]]]], label: str
+) -> list[dict[str, tuple[float, float]]]:
+    """`kind`'s regions in `table` clipped to the airplane's allowed ranges, less those that lie
+    outside them. A range bound is kept where it overlaps its variable's range by more than a
+    point, a point bound (low == high) where the point lies inside it. DesignSpaceError names the
+    kind and the variables where no region is left."""
+    regions = table.get(kind)
     if not regions:
-        raise DesignSpaceError(
-            f"case kind {kind!r} has no flight regions; known: {sorted(FLIGHT_REGIONS)}"
-        )
+        raise DesignSpaceError(f"case kind {kind!r} has no {label}s; known: {sorted(table)}")
     kept, outside = [], []
     for bounds in regions:
-        clipped = {}
+        clipped, empty = {}, []
         for name, (low, high) in bounds.items():
             var = variable(name)
             clipped[name] = (max(low, var.low), min(high, var.high))
-        empty = [
-            f"{name} region {bounds[name]} against allowed [{variable(name).low}, "
-            f"{variable(name).high}]"
-            for name, (low, high) in clipped.items()
-            if not low < high
-        ]
+            point = low == high
+            inside = var.low <= low <= var.high if point else clipped[name][0] < clipped[name][1]
+            if not inside:
+                empty.append(
+                    f"{name} region {bounds[name]} against allowed [{var.low}, {var.high}]"
+                )
         if empty:
             outside.extend(empty)
         else:
             kept.append(clipped)
     if not kept:
         raise DesignSpaceError(
-            f"no flight region of {kind!r} overlaps the airplane's ranges: {'; '.join(outside)}"
+            f"no {label} of {kind!r} overlaps the airplane's ranges: {'; '.join(outside)}"
         )
     return kept
+
+
+def flight_region_bounds(kind: str) -> list[dict[str, tuple[float, float]]]:
+    """`kind`'s FLIGHT_REGIONS clipped to the airplane's allowed ranges (an aircraft config may
+    narrow them), less the regions that lie outside them: a region whose bound on any variable
+    does not overlap that variable's range is left out. DesignSpaceError names the kind and
+    the variables where no region is left."""
+    return _regions_inside(kind, FLIGHT_REGIONS, "flight region")
+
+
+def clean_cruise_bounds(kind: str) -> list[dict[str, tuple[float, float]]]:
+    """`kind`'s CLEAN_CRUISE_REGIONS inside the airplane's allowed ranges, as
+    `flight_region_bounds` clips its flight regions (flap 0 must be an allowed flap)."""
+    return _regions_inside(kind, CLEAN_CRUISE_REGIONS, "clean-cruise region")
+
+
+def _sample_regions(
+    kind: str,
+    regions: Sequence[Mapping[str, tuple[float, float]]],
+    n: int,
+    seed: int,
+    extra: Sequence[str],
+    first_id: int,
+) -> pd.DataFrame:
+    """`n` cases of `kind` split evenly between `regions`: the design variables sampled over
+    Table 1 as in sample_cases (seed + 2 i for region i), the operating variables inside the
+    region's bounds (seed + 2 i + 1; a point bound sets its variable), case_id from `first_id`."""
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < len(regions):
+        raise DesignSpaceError(
+            f"n = {n!r} must be an integer of at least {len(regions)} (one per region)"
+        )
+    counts = [n // len(regions) + (i < n % len(regions)) for i in range(len(regions))]
+    frames = []
+    for i, (bounds, count) in enumerate(zip(regions, counts, strict=True)):
+        frame = sample_cases(kind, count, seed=seed + 2 * i, extra=extra)
+        ranges = {name: b for name, b in bounds.items() if b[0] < b[1]}
+        drawn = sample(count, list(ranges), seed=seed + 2 * i + 1, bounds=ranges)
+        for name, (low, _) in bounds.items():
+            frame[name] = drawn[name].to_numpy() if name in ranges else float(low)
+        frames.append(frame)
+    out = pd.concat(frames, ignore_index=True)
+    out["case_id"] = first_id + np.arange(n)
+    return out
 
 
 def sample_flight_region_cases(
@@ -639,21 +701,17 @@ def sample_flight_region_cases(
     in sample_cases (seed + 2 i for region i), the operating variables inside the region's bounds
     (seed + 2 i + 1), case_id from FLIGHT_REGION_CASE_ID_START."""
     regions = flight_region_bounds(kind)
-    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < len(regions):
-        raise DesignSpaceError(
-            f"n = {n!r} must be an integer of at least {len(regions)} (one per region)"
-        )
-    counts = [n // len(regions) + (i < n % len(regions)) for i in range(len(regions))]
-    frames = []
-    for i, (bounds, count) in enumerate(zip(regions, counts, strict=True)):
-        frame = sample_cases(kind, count, seed=seed + 2 * i, extra=extra)
-        drawn = sample(count, list(bounds), seed=seed + 2 * i + 1, bounds=bounds)
-        for name in bounds:
-            frame[name] = drawn[name].to_numpy()
-        frames.append(frame)
-    out = pd.concat(frames, ignore_index=True)
-    out["case_id"] = FLIGHT_REGION_CASE_ID_START + np.arange(n)
-    return out
+    return _sample_regions(kind, regions, n, seed, extra, FLIGHT_REGION_CASE_ID_START)
+
+
+def sample_clean_cruise_cases(
+    kind: str, n: int, seed: int = 0, extra: Sequence[str] = ()
+) -> pd.DataFrame:
+    """`n` cases of `kind` in clean cruise (`clean_cruise_bounds`), sampled as
+    `sample_flight_region_cases` samples its regions, the flaps at 0, case_id from
+    CLEAN_CRUISE_CASE_ID_START."""
+    regions = clean_cruise_bounds(kind)
+    return _sample_regions(kind, regions, n, seed, extra, CLEAN_CRUISE_CASE_ID_START)
 
 
 DEFAULT_ENGINE_DECK = "turbofan_28k"

@@ -47,13 +47,19 @@ def test_the_inverse_undoes_the_transform_in_numpy_and_torch(name):
 
 
 @pytest.mark.parametrize(
-    ("name", "bad", "domain"), [("sqrt", -1e-3, "at least 0"), ("log", 0.0, "greater than 0")]
+    ("name", "bad", "domain"),
+    [
+        ("sqrt", -1e-3, "at least 0"),
+        ("fourth_root", -1e-3, "at least 0"),
+        ("log", 0.0, "greater than 0"),
+    ],
 )
 def test_a_value_outside_the_domain_is_named(name, bad, domain):
     """The error names what was transformed, the transform, its domain and the smallest value."""
     with pytest.raises(ValueError, match=rf"CDi's targets: .*'{name}'.*{domain}.*{bad:g}"):
         forward(name, np.array([0.01, bad, 0.2]), "CDi's targets")
-    with pytest.raises(ValueError, match=r"'cube' is not one of \['identity', 'sqrt', 'log'\]"):
+    allowed = r"\['identity', 'sqrt', 'fourth_root', 'log'\]"
+    with pytest.raises(ValueError, match=rf"'cube' is not one of {allowed}"):
         check_transform("cube")
 
 

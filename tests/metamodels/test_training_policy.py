@@ -83,7 +83,7 @@ def test_the_dynamic_profile_uses_its_value_search_per_output():
         assert policy.epochs(output, 3000) == min(3000, expected)
         assert policy.epochs(output, 40) == 40
     assert {"CL", "Cm"} <= set(policy.structured_outputs)
-    grid = SearchBudget(nh_start=8, nh_step=8, nh_max=32, repeats=1, retrains=3)
+    grid = SearchBudget(nh_start=8, nh_step=8, nh_max=32, repeats=1, retrains=5)
     assert policy.search("CDi", PAPER_SCALE) == grid and policy.epochs("CDi", 3000) == 300
     assert PAPER_TRAINING_POLICY.search("CDi", PAPER_SCALE) is None
     assert PAPER_TRAINING_POLICY.algorithm("CDi") == "scg"
@@ -129,6 +129,21 @@ def test_only_the_dynamic_profile_adds_flight_region_cases_and_the_longitudinal_
         TrainingPolicy(flight_region_share={"longitudinal_aero": 1.5})
 
 
+def test_only_the_dynamic_profiles_cdi_trains_on_clean_cruise_cases():
+    """`dynamic` adds 15 % to the longitudinal Table 1 sample in clean cruise (525 at the paper's
+    3,500 cases, at least one at any size) and only CDi trains on them (CL's and Cm's training
+    sets are those without them); the paper's profile adds none; a share outside [0, 1] is
+    refused by name."""
+    policy = DYNAMIC_TRAINING_POLICY
+    assert policy.clean_cruise_cases("longitudinal_aero", 3500) == 525
+    assert policy.clean_cruise_cases("longitudinal_aero", 3) == 1
+    assert policy.clean_cruise_cases("lateral_aero", 3500) == 0
+    assert PAPER_TRAINING_POLICY.clean_cruise_cases("longitudinal_aero", 3500) == 0
+    assert [o for o in OUTPUT_SOURCES if policy.trains_on_clean_cruise(o)] == ["CDi"]
+    with pytest.raises(ValueError, match=r"clean_cruise_share \{'longitudinal_aero': -0.1\}"):
+        TrainingPolicy(clean_cruise_share={"longitudinal_aero": -0.1})
+
+
 def test_only_the_dynamic_profiles_cm_base_term_learns_its_slopes():
     """Cm's base term trains on its alpha and Mach slopes in the dynamic profile (weight 0.003),
     in the clean cruise flight region only (design_space.FLIGHT_REGIONS' first longitudinal
@@ -170,18 +185,21 @@ def test_a_base_slope_region_is_checked():
 
 
 def test_the_dynamic_profiles_mean_champions():
-    """Cm's and the lateral coefficients' champions are the mean of their retrains in the dynamic
-    profile (the others and every paper network the best retrain); a mean champion for an output
-    that is not structured is refused by name."""
+    """Cm's and the lateral coefficients' champions (structured) and CDi's (a value output) are
+    the mean of their retrains in the dynamic profile (the others and every paper network the
+    best retrain); a structured mean for an output that is not structured, or a value mean for
+    one that is, is refused by name."""
     means = [o for o in OUTPUT_SOURCES if DYNAMIC_TRAINING_POLICY.champion(o) == "mean"]
-    assert sorted(means) == ["CY", "Cl", "Cm", "Cn"]
+    assert sorted(means) == ["CDi", "CY", "Cl", "Cm", "Cn"]
     assert all(PAPER_TRAINING_POLICY.champion(o) == "best" for o in OUTPUT_SOURCES)
     with pytest.raises(ValueError, match=r"structured_mean_outputs \['CDi'\] are not structured"):
         TrainingPolicy(structured_outputs=("Cm",), structured_mean_outputs=("CDi",))
+    with pytest.raises(ValueError, match=r"value_mean_outputs \['Cm'\] are structured outputs"):
+        TrainingPolicy(structured_outputs=("Cm",), value_mean_outputs=("Cm",))
 
 
-def test_only_the_dynamic_profiles_cdi_is_fitted_to_its_square_root():
-    """CDi's value networks fit sqrt(CDi) in the dynamic profile; every other output, and every
+def test_only_the_dynamic_profiles_cdi_is_fitted_to_its_fourth_root():
+    """CDi's value networks fit CDi ** (1/4) in the dynamic profile; every other output, and every
     paper network, its values. An unknown transform, or one on a structured or slope-weighted
     output (whose terms and slopes are of the untransformed output), is refused by name."""
     transformed = {
@@ -189,7 +207,7 @@ def test_only_the_dynamic_profiles_cdi_is_fitted_to_its_square_root():
         for o in OUTPUT_SOURCES
         if DYNAMIC_TRAINING_POLICY.output_transform(o) != "identity"
     }
-    assert transformed == {"CDi": "sqrt"}
+    assert transformed == {"CDi": "fourth_root"}
     assert all(PAPER_TRAINING_POLICY.output_transform(o) == "identity" for o in OUTPUT_SOURCES)
     with pytest.raises(ValueError, match=r"output_transforms: CDi's 'cube' is not one of"):
         TrainingPolicy(output_transforms={"CDi": "cube"})

@@ -41,7 +41,8 @@ def test_the_job_succeeds_and_every_step_ran(smoke_rebuild):
             "longitudinal_aero_cases",
             "longitudinal_aero_runs",
             SMOKE.aero_cases
-            + DYNAMIC_TRAINING_POLICY.flight_region_cases("longitudinal_aero", SMOKE.aero_cases),
+            + DYNAMIC_TRAINING_POLICY.flight_region_cases("longitudinal_aero", SMOKE.aero_cases)
+            + DYNAMIC_TRAINING_POLICY.clean_cruise_cases("longitudinal_aero", SMOKE.aero_cases),
         ),
         ("lateral_aero_cases", "lateral_aero_runs", SMOKE.aero_cases),
         ("friction_drag_cases", "friction_drag_runs", SMOKE.friction_cases),
@@ -85,16 +86,21 @@ def test_run_checks_pass_and_network_checks_are_evaluated(smoke_rebuild):
 
 def test_training_sets_split_as_the_paper_without_overlap(smoke_rebuild, smoke_home):
     """Of the Table 1 cases, the first train and the last validate; the flight-region cases
-    (CL's, design_space.FLIGHT_REGIONS) only ever train."""
-    for output in ("CL", "Cn", "empty_weight", "thrust"):
+    (CL's and CDi's, design_space.FLIGHT_REGIONS) only ever train, and the clean-cruise cases
+    (design_space.CLEAN_CRUISE_REGIONS) train CDi and are unused in CL's training set."""
+    for output in ("CL", "CDi", "Cn", "empty_weight", "thrust"):
         frame = _value(smoke_home, f"training_set_{output}")
-        region = frame["case_id"] >= design_space.FLIGHT_REGION_CASE_ID_START
-        train = frame[(frame["split"] == "train") & ~region]
+        ids = frame["case_id"]
+        clean = ids >= design_space.CLEAN_CRUISE_CASE_ID_START
+        region = (ids >= design_space.FLIGHT_REGION_CASE_ID_START) & ~clean
+        train = frame[(frame["split"] == "train") & ~region & ~clean]
         validation = frame[frame["split"] == "validation"]
         assert set(train["case_id"]).isdisjoint(validation["case_id"])
         assert train["case_id"].max() < validation["case_id"].min()
         assert (frame.loc[region, "split"] == "train").all()
-        assert region.any() == (output == "CL")
+        assert region.any() == (output in ("CL", "CDi"))
+        assert clean.any() == (output in ("CL", "CDi"))
+        assert (frame.loc[clean, "split"] == ("train" if output == "CDi" else "unused")).all()
     aero = _value(smoke_home, "training_set_CL")
     assert (aero["split"] == "validation").sum() == SMOKE.aero_validation
 
@@ -156,8 +162,9 @@ def test_every_training_left_an_mlflow_run(smoke_rebuild, smoke_home, tmp_path):
 def test_champions_load_without_pickles_and_reproduce_their_validation_error(
     smoke_rebuild, smoke_home
 ):
-    """Each champion (CDi's fitted to sqrt(CDi) and read back through its square) predicts the
-    validation cases with the MAE its summary logged, on the output's own scale."""
+    """Each champion (CDi's fitted to CDi ** (1/4), the mean of its retrains, and read back
+    through the fourth power) predicts the validation cases with the MAE its summary logged, on
+    the output's own scale."""
     client = _client(smoke_home)
     for output in ("CL", "Cn", "CDi", "thrust", "empty_weight"):
         version = client.get_model_version_by_alias(f"vehicle_assets.{output}", "champion")

@@ -17,6 +17,7 @@ from vehicle_assets.orchestration.assets.validation import (
 )
 from vehicle_assets.orchestration.seeds import (
     CASE_SEEDS,
+    CLEAN_CRUISE_SEEDS,
     FLIGHT_REGION_SEEDS,
     SWEEP_SEED,
     VALIDATION_SEED,
@@ -30,13 +31,16 @@ def test_the_validation_designs_are_fresh_latin_hypercube_designs():
     variable)."""
     assert ValidationConfig().seed == VALIDATION_SEED
     every = [*training_seeds(), SWEEP_SEED, VALIDATION_SEED]
-    assert len(set(every)) == len(every) == len(CASE_SEEDS) + 4 + 2
+    # the two flight regions' and clean cruise's seeds (two each), the sweep's, the validation's
+    assert len(set(every)) == len(every) == len(CASE_SEEDS) + 4 + 2 + 2
     assert DesignSweepConfig().seed == SWEEP_SEED
     with pytest.raises(ValueError, match="validation seed 404 is a training sample's"):
         validation_designs(6, CASE_SEEDS["sizing"])
     region_operating = FLIGHT_REGION_SEEDS["longitudinal_aero"] + 1
-    with pytest.raises(ValueError, match=f"validation seed {region_operating} is a training"):
-        validation_designs(6, region_operating)
+    clean_operating = CLEAN_CRUISE_SEEDS["longitudinal_aero"] + 1
+    for seed in (region_operating, clean_operating):
+        with pytest.raises(ValueError, match=f"validation seed {seed} is a training"):
+            validation_designs(6, seed)
     from vehicle_assets import design_space
 
     designs = validation_designs(6, VALIDATION_SEED)

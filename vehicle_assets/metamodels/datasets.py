@@ -7,7 +7,11 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from vehicle_assets.design_space import FLIGHT_REGION_CASE_ID_START, METAMODEL_INPUTS
+from vehicle_assets.design_space import (
+    CLEAN_CRUISE_CASE_ID_START,
+    FLIGHT_REGION_CASE_ID_START,
+    METAMODEL_INPUTS,
+)
 from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, SLOPE_INPUTS, VALUES_AT_ZERO
 
 TARGET = "target"
@@ -49,6 +53,7 @@ def build_training_set(
     validation: int,
     inputs: Sequence[str] | None = None,
     flight_region: bool = False,
+    clean_cruise: bool = False,
 ) -> pd.DataFrame:
     """Inputs, target and split of one output, from the valid cases of its run, in case order;
     with the target's slopes (`slope_column`) with respect to the inputs SLOPE_INPUTS names for
@@ -56,9 +61,10 @@ def build_training_set(
     VALUES_AT_ZERO names the target with those inputs at 0 (TARGET_AT_ZERO, from the run's
     `<column>_at_zero`). inputs: the network's
     inputs (default METAMODEL_INPUTS[output], the paper's; a training policy may add some).
-    The run's flight-region cases (case_id from design_space.FLIGHT_REGION_CASE_ID_START) stay out
-    of the paper's split, which the Table 1 cases alone make: they train too where
-    `flight_region` is set, else they are marked unused; validation is always Table 1's."""
+    The run's flight-region cases (case_id from design_space.FLIGHT_REGION_CASE_ID_START) and
+    clean-cruise cases (from CLEAN_CRUISE_CASE_ID_START) stay out of the paper's split, which the
+    Table 1 cases alone make: they train too where `flight_region` and `clean_cruise` are set,
+    else they are marked unused; validation is always Table 1's."""
     source = OUTPUT_SOURCES[output]
     inputs = list(METAMODEL_INPUTS[output] if inputs is None else inputs)
     slope_sources = {name: f"d{source.column}_d{name}" for name in SLOPE_INPUTS.get(output, ())}
@@ -70,7 +76,7 @@ def build_training_set(
     usable = run["valid"].astype(bool) & np.isfinite(run[source.column].to_numpy(dtype=float))
     cases = run.loc[usable].sort_values("case_id") if "case_id" in run else run.loc[usable]
     ids = cases["case_id"].to_numpy() if "case_id" in cases else np.arange(len(cases))
-    # in case order the flight-region cases (the largest ids) come after Table 1's
+    # in case order the flight-region and clean-cruise cases (the largest ids) come after Table 1's
     table1 = int((ids < FLIGHT_REGION_CASE_ID_START).sum())
     n_train, n_validation = split_counts(table1, train, validation)
     frame = cases[[*inputs]].astype(float).reset_index(drop=True)
@@ -83,8 +89,9 @@ def build_training_set(
     frame[SPLIT] = "unused"
     frame.loc[: n_train - 1, SPLIT] = "train"
     frame.loc[table1 - n_validation : table1 - 1, SPLIT] = "validation"
-    if flight_region:
-        frame.loc[table1:, SPLIT] = "train"
+    clean = ids >= CLEAN_CRUISE_CASE_ID_START
+    region = (ids >= FLIGHT_REGION_CASE_ID_START) & ~clean
+    frame.loc[(region & flight_region) | (clean & clean_cruise), SPLIT] = "train"
     return frame
 
 

@@ -18,14 +18,25 @@ from typing import Any
 import numpy as np
 
 IDENTITY = "identity"
-OUTPUT_TRANSFORMS: tuple[str, ...] = (IDENTITY, "sqrt", "log")
-"""The transformations a Model's output may have: g(y) = y, sqrt(y) (y >= 0), log(y) (y > 0)."""
+OUTPUT_TRANSFORMS: tuple[str, ...] = (IDENTITY, "sqrt", "fourth_root", "log")
+"""The transformations a Model's output may have: g(y) = y, sqrt(y) (y >= 0), y ** (1/4)
+(y >= 0), log(y) (y > 0)."""
 
-_DOMAIN = {"sqrt": (np.greater_equal, "at least 0"), "log": (np.greater, "greater than 0")}
-_FORWARD = {IDENTITY: lambda y: y, "sqrt": np.sqrt, "log": np.log}
+_DOMAIN = {
+    "sqrt": (np.greater_equal, "at least 0"),
+    "fourth_root": (np.greater_equal, "at least 0"),
+    "log": (np.greater, "greater than 0"),
+}
+_FORWARD = {
+    IDENTITY: lambda y: y,
+    "sqrt": np.sqrt,
+    "fourth_root": lambda y: np.sqrt(np.sqrt(y)),
+    "log": np.log,
+}
 _INVERSE = {
     IDENTITY: lambda v: v,
     "sqrt": lambda v: v * v,
+    "fourth_root": lambda v: (v * v) * (v * v),
     "log": lambda v: v.exp() if hasattr(v, "exp") else np.exp(v),
 }
 

@@ -85,7 +85,8 @@ class TrainingPolicy:
     (e.g. the cruise flight region: the slopes where the phugoid is judged, the values alone at
     approach), at every case where it does not;
     structured_mean_outputs: structured outputs whose champion is the mean of their retrains
-    (structured_search's champion "mean") instead of the best of them;
+    (structured_search's champion "mean") instead of the best of them; value_mean_outputs: the
+    same for value outputs (network.mean_network of the retrains of the chosen Nh);
     slope_weight_by_output: outputs whose value networks learn their slopes too
     (derivative-augmented loss, trainers.SlopeTargets), with the slopes' weight in the loss;
     value_search: value outputs (not structured) whose trainer, epochs and Nh search replace the
@@ -93,6 +94,8 @@ class TrainingPolicy:
     flight_region_share: per case kind, flight-region cases (design_space.FLIGHT_REGIONS) added
     to its Table 1 sample, as a share of that sample's size; flight_region_outputs: the outputs
     whose networks also train on them (the others' training sets keep them unused);
+    clean_cruise_share and clean_cruise_outputs: the same for clean-cruise cases
+    (design_space.CLEAN_CRUISE_REGIONS: the cruise region at flap 0);
     output_transforms: value outputs (not structured, not slope-weighted) whose networks are
     fitted to a transformation of their target (metamodels.output_transforms, e.g. "sqrt"), their
     Nh search and best retrain chosen on it, and read back through its inverse.
@@ -114,11 +117,14 @@ class TrainingPolicy:
     )
     structured_retrain_precision: str = "float64"
     structured_mean_outputs: tuple[str, ...] = ()
+    value_mean_outputs: tuple[str, ...] = ()
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
     extra_case_variables: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     value_search: Mapping[str, ValueSearch] = field(default_factory=dict)
     flight_region_share: Mapping[str, float] = field(default_factory=dict)
     flight_region_outputs: tuple[str, ...] = ()
+    clean_cruise_share: Mapping[str, float] = field(default_factory=dict)
+    clean_cruise_outputs: tuple[str, ...] = ()
     output_transforms: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -143,9 +149,13 @@ class TrainingPolicy:
                         f"structured_base_slope_region of {output}: {name} bounds {bounds!r} "
                         f"must be two finite numbers, low < high"
                     )
-        bad = {k: v for k, v in self.flight_region_share.items() if not 0.0 <= v <= 1.0}
-        if bad:
-            raise ValueError(f"flight_region_share {bad} must lie in [0, 1]")
+        for label, shares in (
+            ("flight_region_share", self.flight_region_share),
+            ("clean_cruise_share", self.clean_cruise_share),
+        ):
+            bad = {k: v for k, v in shares.items() if not 0.0 <= v <= 1.0}
+            if bad:
+                raise ValueError(f"{label} {bad} must lie in [0, 1]")
         if self.structured_retrain_precision not in RETRAIN_PRECISIONS:
             raise ValueError(
                 f"structured_retrain_precision {self.structured_retrain_precision!r} is not one "
@@ -162,6 +172,12 @@ class TrainingPolicy:
             raise ValueError(
                 f"structured_mean_outputs {unstructured} are not structured outputs "
                 f"{list(self.structured_outputs)}"
+            )
+        structured = sorted(set(self.value_mean_outputs) & set(self.structured_outputs))
+        if structured:
+            raise ValueError(
+                f"value_mean_outputs {structured} are structured outputs: name them in "
+                "structured_mean_outputs"
             )
         both = sorted(set(self.structured_outputs) & set(self.slope_weight_by_output))
         if both:
@@ -206,6 +222,15 @@ class TrainingPolicy:
         """Whether `output`'s networks train on its run's flight-region cases too."""
         return output in self.flight_region_outputs
 
+    def clean_cruise_cases(self, kind: str, table1_cases: int) -> int:
+        """How many clean-cruise cases `kind`'s runs add to its `table1_cases` (0: none)."""
+        share = float(self.clean_cruise_share.get(kind, 0.0))
+        return max(1, round(share * table1_cases)) if share > 0.0 else 0
+
+    def trains_on_clean_cruise(self, output: str) -> bool:
+        """Whether `output`'s networks train on its run's clean-cruise cases too."""
+        return output in self.clean_cruise_outputs
+
     def inputs(self, output: str) -> list[str]:
         """`output`'s network inputs: the paper's, plus its run's extra design variables."""
         from vehicle_assets.design_space import metamodel_inputs
@@ -227,8 +252,10 @@ class TrainingPolicy:
 
     def champion(self, output: str) -> str:
         """How `output`'s champion is made from its search (structured.CHAMPIONS): "mean" of the
-        retrains for the structured_mean_outputs, else the "best" of them."""
-        return "mean" if output in self.structured_mean_outputs else "best"
+        retrains for the structured_mean_outputs and value_mean_outputs, else the "best" of
+        them."""
+        means = {*self.structured_mean_outputs, *self.value_mean_outputs}
+        return "mean" if output in means else "best"
 
     def output_transform(self, output: str) -> str:
         """The transformation `output`'s value networks are fitted to (output_transforms's,
@@ -286,7 +313,7 @@ DYNAMIC_VALUE_SEARCH: Mapping[str, ValueSearch] = MappingProxyType(
             "br", SearchBudget(nh_start=16, nh_step=4, nh_max=24, repeats=1, retrains=2)
         ),
         "CDi": ValueSearch(
-            "lm", SearchBudget(nh_start=8, nh_step=8, nh_max=32, repeats=1, retrains=3)
+            "lm", SearchBudget(nh_start=8, nh_step=8, nh_max=32, repeats=1, retrains=5)
         ),
         "CDf": ValueSearch("lm", _LM_GRID, epochs=150),
         "empty_weight": ValueSearch(
@@ -335,7 +362,10 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     value_search=DYNAMIC_VALUE_SEARCH,
     flight_region_share={"longitudinal_aero": 0.3},
     flight_region_outputs=("CDi", "CL", "Cm"),
-    output_transforms={"CDi": "sqrt"},
+    clean_cruise_share={"longitudinal_aero": 0.15},
+    clean_cruise_outputs=("CDi",),
+    output_transforms={"CDi": "fourth_root"},
+    value_mean_outputs=("CDi",),
 )
 """The default: the lateral coefficients as structured metamodels of their stability and control
 derivatives (the dutch roll, roll and spiral modes depend on those, not on the values), each

@@ -17,15 +17,24 @@ i's design variables are drawn with seed + 2 i and its operating variables with 
 (design_space.sample_flight_region_cases), so the two regions take 102 to 105."""
 
 
+CLEAN_CRUISE_SEEDS = {"longitudinal_aero": 106}
+"""The clean-cruise cases a training profile adds (design_space.CLEAN_CRUISE_REGIONS), drawn as the
+flight regions' are: design variables with 106, operating variables with 107."""
+
+
 def training_seeds() -> list[int]:
-    """Every seed a training sample is drawn with: CASE_SEEDS and the flight regions' (two per
-    region)."""
-    from vehicle_assets.design_space import FLIGHT_REGIONS
+    """Every seed a training sample is drawn with: CASE_SEEDS, the flight regions' and the
+    clean-cruise regions' (two per region)."""
+    from vehicle_assets.design_space import CLEAN_CRUISE_REGIONS, FLIGHT_REGIONS
 
     regions = [
         seed + k
-        for kind, seed in FLIGHT_REGION_SEEDS.items()
-        for k in range(2 * len(FLIGHT_REGIONS[kind]))
+        for table, seeds in (
+            (FLIGHT_REGIONS, FLIGHT_REGION_SEEDS),
+            (CLEAN_CRUISE_REGIONS, CLEAN_CRUISE_SEEDS),
+        )
+        for kind, seed in seeds.items()
+        for k in range(2 * len(table[kind]))
     ]
     return [*CASE_SEEDS.values(), *regions]
 

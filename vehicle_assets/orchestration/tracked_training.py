@@ -31,6 +31,7 @@ from vehicle_assets.metamodels.datasets import SPLIT, TARGET, arrays, slope_arra
 from vehicle_assets.metamodels.error_metrics import error_metrics, error_metrics_batch
 from vehicle_assets.metamodels.error_model import error_figure
 from vehicle_assets.metamodels.model import Model
+from vehicle_assets.metamodels.network import mean_network
 from vehicle_assets.metamodels.nh_search import NhSearchResult, nh_search
 from vehicle_assets.metamodels.output_transforms import IDENTITY, forward
 from vehicle_assets.metamodels.structured import structured_search
@@ -466,8 +467,13 @@ def policy_search(
         **grid,
         **common,
     )
+    if policy.champion(output) == "mean":
+        meta = {"champion": f"mean of {len(result.ensemble)} retrains"}
+        best = Model(mean_network(result.ensemble), names, output, meta, transform)
+    else:
+        best = Model(result.best, names, output, {}, transform)
     return {
-        "best": Model(result.best, names, output, {}, transform),
+        "best": best,
         "ensemble": [Model(m, names, output, {}, transform) for m in result.ensemble],
         "structure": "values and slopes" if slopes is not None else "values",
         "hidden_neurons": int(result.optimum_hidden),

@@ -7,7 +7,7 @@ from vehicle_assets import design_space
 from vehicle_assets.orchestration.aircraft import AircraftResource
 from vehicle_assets.orchestration.concurrency import AERO_TAGS, DISCIPLINE_TAGS
 from vehicle_assets.orchestration.resources import ScaleResource, TrainingResource
-from vehicle_assets.orchestration.seeds import CASE_SEEDS, FLIGHT_REGION_SEEDS
+from vehicle_assets.orchestration.seeds import CASE_SEEDS, CLEAN_CRUISE_SEEDS, FLIGHT_REGION_SEEDS
 from vehicle_assets.physics.propulsion import airplane_deck
 
 
@@ -38,17 +38,30 @@ def longitudinal_aero_cases(
     training: TrainingResource,
 ) -> pd.DataFrame:
     """Random configurations and conditions for CL, CDi and Cm (Table 1's 14 variables + q_hat),
-    then the flight-region cases the training profile adds (design_space.FLIGHT_REGIONS)."""
+    then the flight-region and clean-cruise cases the training profile adds
+    (design_space.FLIGHT_REGIONS, CLEAN_CRUISE_REGIONS)."""
     kind, n = "longitudinal_aero", scale.profile().aero_cases
     frame = _cases(context, aircraft, kind, n)
-    extra = training.policy().flight_region_cases(kind, n)
+    policy = training.policy()
+    extra = policy.flight_region_cases(kind, n)
+    clean = policy.clean_cruise_cases(kind, n)
+    parts = [frame]
     if extra:
-        region = design_space.sample_flight_region_cases(
-            kind, extra, seed=FLIGHT_REGION_SEEDS[kind]
+        parts.append(
+            design_space.sample_flight_region_cases(kind, extra, seed=FLIGHT_REGION_SEEDS[kind])
         )
-        frame = pd.concat([frame, region], ignore_index=True)
+    if clean:
+        parts.append(
+            design_space.sample_clean_cruise_cases(kind, clean, seed=CLEAN_CRUISE_SEEDS[kind])
+        )
+    frame = pd.concat(parts, ignore_index=True)
     context.add_output_metadata(
-        {"cases": len(frame), "table1_cases": n, "flight_region_cases": extra}
+        {
+            "cases": len(frame),
+            "table1_cases": n,
+            "flight_region_cases": extra,
+            "clean_cruise_cases": clean,
+        }
     )
     return frame
 

@@ -70,6 +70,7 @@ def _training_set_asset(output: str) -> AssetsDefinition:
             validation,
             inputs=policy.inputs(output),
             flight_region=policy.trains_on_flight_region(output),
+            clean_cruise=policy.trains_on_clean_cruise(output),
         )
         counts = frame[SPLIT].value_counts().to_dict()
         context.add_output_metadata(

@@ -17,11 +17,17 @@ champion the best retrain, the paper's rule, unless said):
 - `cruise`: the same, the champion the mean of the retrains (the profile itself);
 - `cruise-0.01`, `cruise-0.03`: the region at a larger weight.
 
-The trials of `--output CDi` (its output transformation, metamodels.output_transforms):
+The trials of `--output CDi` (its output transformation, metamodels.output_transforms; its
+clean-cruise cases at flap 0, design_space.CLEAN_CRUISE_REGIONS, which a trial without them marks
+unused as the rebuild's other outputs do; its champion):
 
-- `values`: CDi itself;
-- `sqrt`: sqrt(CDi) (the profile itself);
-- `log`: log(CDi).
+- `values`: CDi itself, without the clean-cruise cases, the best of three retrains (the profile
+  before the transformations);
+- `sqrt`: sqrt(CDi), otherwise the same (the profile before the clean-cruise cases);
+- `sqrt-clean`: sqrt(CDi) with the clean-cruise cases, the best of three retrains;
+- `fourth-root-clean-best`: CDi ** (1/4) with the clean-cruise cases, the best of five retrains;
+- `fourth-root-clean`: the same, the champion the mean of the five (the profile itself);
+- `log-clean`: log(CDi), otherwise the profile.
 
 `--seed-offset` adds to every search seed (a trial's spread from seed to seed). Torch gets the
 threads a rebuild's training step gets (`concurrency.share_cores`), so that `cruise` at offset 0
@@ -40,8 +46,9 @@ import time
 
 import pandas as pd
 
+from vehicle_assets.design_space import CLEAN_CRUISE_CASE_ID_START
 from vehicle_assets.dynamics import validation
-from vehicle_assets.metamodels.datasets import arrays
+from vehicle_assets.metamodels.datasets import SPLIT, arrays
 from vehicle_assets.metamodels.error_metrics import error_metrics
 from vehicle_assets.metamodels.training_policy import DYNAMIC_TRAINING_POLICY, TrainingPolicy
 from vehicle_assets.orchestration.concurrency import share_cores
@@ -58,6 +65,20 @@ BEST = {
     )
 }
 """Cm's champion by the paper's rule, the best retrain (the profile's own: their mean)."""
+_CDI_SEARCH = DYNAMIC_TRAINING_POLICY.value_search["CDi"]
+BEST_OF_THREE = {
+    "value_mean_outputs": (),
+    "value_search": DYNAMIC_TRAINING_POLICY.value_search
+    | {
+        "CDi": dataclasses.replace(
+            _CDI_SEARCH, search=dataclasses.replace(_CDI_SEARCH.search, retrains=3)
+        )
+    },
+}
+"""CDi's champion the best of three retrains, as before its mean of five (a retrain's seed depends
+on its index only: the same three networks)."""
+NO_CLEAN_CRUISE = {"clean_cruise_outputs": ()}
+"""CDi trained without the clean-cruise cases."""
 TRIALS: dict[str, dict[str, dict]] = {
     "Cm": {
         "values": {"structured_base_slope_weight": {}, "structured_base_slope_region": {}, **BEST},
@@ -72,12 +93,16 @@ TRIALS: dict[str, dict[str, dict]] = {
         "cruise-0.03": {"structured_base_slope_weight": {"Cm": 0.03}, **BEST},
     },
     "CDi": {
-        "values": {"output_transforms": {}},
-        "sqrt": {},
-        "log": {"output_transforms": {"CDi": "log"}},
+        "values": {"output_transforms": {}, **BEST_OF_THREE, **NO_CLEAN_CRUISE},
+        "sqrt": {"output_transforms": {"CDi": "sqrt"}, **BEST_OF_THREE, **NO_CLEAN_CRUISE},
+        "sqrt-clean": {"output_transforms": {"CDi": "sqrt"}, **BEST_OF_THREE},
+        "fourth-root-clean-best": {"value_mean_outputs": ()},
+        "fourth-root-clean": {},
+        "log-clean": {"output_transforms": {"CDi": "log"}},
     },
 }
-"""Per output, each trial's changes to the dynamic profile (`cruise` and `sqrt`: the profile)."""
+"""Per output, each trial's changes to the dynamic profile (`cruise` and `fourth-root-clean`: the
+profile)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,6 +124,8 @@ def run_trial(
     }
     policy = _OffsetPolicy(**(base | TRIALS[output][name]), seed_offset=seed_offset)
     frame = pd.read_parquet(data_dir() / f"training_set_{output}.parquet")
+    if not policy.trains_on_clean_cruise(output):
+        frame.loc[frame["case_id"] >= CLEAN_CRUISE_CASE_ID_START, SPLIT] = "unused"
     X, y, names = arrays(frame, "train")
     X_val, y_val, _ = arrays(frame, "validation")
     start = time.perf_counter()
@@ -125,6 +152,10 @@ def run_trial(
         "slope_weight": policy.base_slope_weight(output),
         "slope_region": policy.base_slope_region(output),
         "champion": policy.champion(output),
+        "retrains": (policy.search(output) or profile("paper")).retrains,
+        "clean_cruise_cases": int((frame["case_id"] >= CLEAN_CRUISE_CASE_ID_START).sum())
+        if policy.trains_on_clean_cruise(output)
+        else 0,
         "output_transform": policy.output_transform(output),
         "wall_s": round(wall, 1),
         "hidden_neurons": fit["hidden_neurons"],
@@ -158,6 +189,8 @@ def _log(result: dict) -> None:
         "slope_region": json.dumps(result["slope_region"]),
         "champion": result["champion"],
         "output_transform": result["output_transform"],
+        "retrains": result["retrains"],
+        "clean_cruise_cases": result["clean_cruise_cases"],
         "hidden_neurons": result["hidden_neurons"],
         **{f"nh_{t}": h for t, h in result["term_hidden_neurons"].items()},
     }

@@ -5,7 +5,9 @@ the mean square of its error, so it spends its accuracy where the target is larg
 2.5e-4 in clean cruise to 0.48 at full flap and alpha. A fit of CDi itself misses the lattice's
 cruise values, which set the trim throttle and the phugoid's damping, by 7 % (median relative
 error on the cruise flight-region cases), against 1.3 % over all cases. A fit of sqrt(CDi) weighs
-an error at CDi by 1 / (2 sqrt(CDi)). Where that pays is measured on the dynamics
+an error at CDi by 1 / (2 sqrt(CDi)), a fit of CDi ** (1/4) by 1 / (4 CDi ** (3/4)): the stronger
+the transformation, the more of the fit goes to the small cruise values and the less to the large
+flapped ones (log(CDi) lost the values' R >= 0.999). Where that pays is measured on the dynamics
 (training_policy.DYNAMIC_TRAINING_POLICY's docstring), not assumed. On a toy target quadratic in
 a lift that crosses zero, a 10-neuron fit of the values was more accurate at the small values than
 the fit of its square root, whose minimum is a sharp V.

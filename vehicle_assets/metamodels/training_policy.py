@@ -379,8 +379,10 @@ sign wrong near neutral directional stability); CL and Cm structured too, as a b
 linear in both; the trim elevator and the phugoid depend on them); the value outputs by
 `DYNAMIC_VALUE_SEARCH`; 30 % more longitudinal cases, in the flight regions where trimmed flight
 lives (design_space.FLIGHT_REGIONS), which CDi, CL and Cm train on as well (CDi's cruise value sets
-the trim throttle and the phugoid's damping, Cm's the trim elevator); Cm's base term learns its
-alpha and Mach slopes too, in the cruise flight region only (CRUISE_SLOPE_REGION, weight 0.003):
+the trim throttle and the phugoid's damping, Cm's the trim elevator), and 15 % more in clean
+cruise at flap 0 (design_space.CLEAN_CRUISE_REGIONS), which CDi alone trains on; Cm's base term
+learns its alpha and Mach slopes too, in the cruise flight region only (CRUISE_SLOPE_REGION,
+weight 0.003):
 Cm by Mach, the Mach tuck that sets the phugoid's speed stiffness on designs of small static margin,
 is a slope the values cannot pin down (Cm changes by about 0.02 across the cruise box, three times
 the network's value MAE). On the paper-scale rebuild's training set (Cm's whole structured search,
@@ -402,24 +404,39 @@ champions are the mean of their three retrains (`structured_mean_outputs`, netwo
 which averages the retrains' fit errors out: on that rebuild's own retrains the cruise phugoid
 frequency error p90 fell from 7.0 to 5.1 %, the approach short-period damping error p90 from 0.027
 to 0.013 and the cruise dutch-roll frequency error p90 from 3.0 to 1.5 % (CL's mean: 5.9 % for
-the phugoid; CDi's: a trim throttle error p90 of 0.042 against 0.030, so both keep their best).
-CDi's value networks are fitted to sqrt(CDi) (`output_transforms`; metamodels.output_transforms).
-The whole trim-throttle error at cruise is CDi's: the physics-backed vehicle with only its CDi
-swapped for the network's gives a p90 of 0.0302, against 0.0006 for CDf's network and 0.0001 for
-thrust's. The network's cruise CDi was low by 1.8 % of the drag on average. Fitting sqrt(CDi) halved
-the fit's error on the cruise flight-region cases (MAE 5.0e-4 to 2.4-2.8e-4). In the paper-scale
-rebuild it cut the cruise phugoid damping error p90 from 0.0087 to 0.0017 and the trim throttle
-error p90 from 0.030 to 0.026, with validation R 0.99942 (values: 0.99959) and a validation MAE of
-0.00154 (0.00131). Offline, on other seeds and Nh up to 40, the throttle p90 was 0.026-0.027.
-log(CDi) reached 0.017-0.028 but its R of 0.994-0.996 fails the values goal. 1,200 more cruise
-cases gave 0.033 with the values fitted, and 0.021 with sqrt (one seed). What is left is a bias at
-flap 0, the edge of Table 1's flap range, where cruise is flown and no training case lies (the
-cruise region spreads its cases over flap 0-2 deg): on fresh cruise cases the CDi network is 4.1 %
-low at flap 0 and 0.6 % high at flap 2 (benchmarks/error_sources.py: on the 60 cruise trim states
-it is low on every design, by 7 % of CDi). Holding the cruise region's cases at flap 0 gave a
-throttle p90 of 0.015-0.017 offline (CDi alone) and 0.021 in a full rebuild, where it also moved
-CL's and Cm's networks and the cruise phugoid frequency error p90 from 5.2 to 6.3 %; it is not
-the default.
+the phugoid, so it keeps its best; CDi's, fitted to its values then, a trim throttle error p90 of
+0.042 against 0.030: its mean of five is the champion on CDi ** (1/4) with the clean-cruise cases).
+CDi's value networks are fitted to CDi ** (1/4) (`output_transforms`; metamodels.output_transforms),
+train on 525 clean-cruise cases at flap 0 as well (`clean_cruise_share`, `clean_cruise_outputs`:
+design_space.CLEAN_CRUISE_REGIONS; CL's and Cm's training sets leave them unused), and their
+champion is the mean of five retrains (`value_mean_outputs`). The whole trim-throttle error at
+cruise is CDi's: the physics-backed vehicle with only its CDi swapped for the network's gives a p90
+of 0.0302, against 0.0006 for CDf's network and 0.0001 for thrust's. The values' network's cruise
+CDi was low by 1.8 % of the drag on average. Fitting sqrt(CDi) halved the fit's error on the cruise
+flight-region cases (MAE 5.0e-4 to 2.4-2.8e-4); in a paper-scale rebuild it cut the cruise phugoid
+damping error p90 from 0.0087 to 0.0017 and the trim throttle error p90 from 0.030 to 0.026 (0.026
+to 0.027 on other seeds and Nh up to 40), with validation R 0.99942 (values: 0.99959). What sqrt
+left was a bias at flap 0, the edge of Table 1's flap range, where cruise is flown and no training
+case lay (the cruise region spreads its cases over flap 0-2 deg): on fresh cruise cases the sqrt
+network was 4.1 % low at flap 0 and 0.6 % high at flap 2, and low on every one of the 60 cruise
+trim states, by 7 % of CDi (benchmarks/error_sources.py). Measured offline on that rebuild's
+training set, CDi's search alone swapped into its dynamic_model_validation (seed offsets 0, 1, 2):
+- flap-0 cases alone do not remove it: sqrt with 525 of them gave 0.023, sqrt(CDi + c) 0.023 and
+  0.024 (c 0.005, 0.02), 1,200 more cruise-region cases 0.021; holding the whole cruise region at
+  flap 0 for CL and Cm too gave 0.021 in a full rebuild and moved the cruise phugoid frequency
+  error p90 from 5.2 to 6.3 %;
+- the stronger transformation with the flap-0 cases does: CDi ** (1/4), best of three retrains,
+  0.015-0.017, but validation R 0.9986-0.9991 fails the values goal on two seeds of three (CDi **
+  (1/3): 0.014-0.016 at R 0.9986-0.9990, and 0.030 without the flap-0 cases; log(CDi) without
+  them 0.017-0.028 at R 0.994-0.996);
+- the mean of the retrains averages their fit errors out: of three, R 0.99905-0.99911 and
+  0.013-0.022; of five, R 0.99920-0.99925 and 0.016-0.017 (seeds 1, 2), and on the profile's own
+  clean-cruise cases (seed 0) R 0.99931 and 0.0131, no goal missed at cruise or approach.
+The five retrains cost CDi's search about 80 s more (190-200 s against 100-120 s, one thread).
+In the paper-scale rebuild with this profile (CL's and Cm's networks the same as without the
+clean-cruise cases, for their training sets are) the cruise trim throttle error p90 fell from 0.026
+to 0.013 with no goal missed at cruise or approach, validation R 0.99931 and a fresh-case MAE 1.10x
+the logged one; CDi's error at the 60 cruise trim states went from -6.9 % to -1.9 % on average.
 Measured on the paper-scale training sets: Cn_beta in symmetric flight to
 R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structured terms' three
 retrains run in float32, as their search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh

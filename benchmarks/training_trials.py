@@ -27,6 +27,7 @@ unused as the rebuild's other outputs do; its champion):
 - `sqrt-clean`: sqrt(CDi) with the clean-cruise cases, the best of three retrains;
 - `fourth-root-clean-best`: CDi ** (1/4) with the clean-cruise cases, the best of five retrains;
 - `fourth-root-clean`: the same, the champion the mean of the five (the profile itself);
+- `fourth-root-clean-nh24-40`: the profile with CDi's Nh searched over 24, 32, 40;
 - `log-clean`: log(CDi), otherwise the profile.
 
 `--seed-offset` adds to every search seed (a trial's spread from seed to seed). Torch gets the
@@ -98,6 +99,15 @@ TRIALS: dict[str, dict[str, dict]] = {
         "sqrt-clean": {"output_transforms": {"CDi": "sqrt"}, **BEST_OF_THREE},
         "fourth-root-clean-best": {"value_mean_outputs": ()},
         "fourth-root-clean": {},
+        "fourth-root-clean-nh24-40": {
+            "value_search": DYNAMIC_TRAINING_POLICY.value_search
+            | {
+                "CDi": dataclasses.replace(
+                    _CDI_SEARCH,
+                    search=dataclasses.replace(_CDI_SEARCH.search, nh_start=24, nh_max=40),
+                )
+            }
+        },
         "log-clean": {"output_transforms": {"CDi": "log"}},
     },
 }

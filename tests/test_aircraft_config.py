@@ -237,3 +237,47 @@ def test_a_bad_run_config_fails_before_any_asset_runs_and_leaves_the_state_alone
     failures = [e for e in result.all_events if e.is_failure]
     assert any("fixed.fuselage_length_ft = -1" in str(e.event_specific_data) for e in failures)
     assert (data / "sizing_cases.parquet").read_bytes() == b"an existing state's value"
+
+
+def test_an_airplane_that_never_cruises_clean_gets_no_clean_cruise_cases(tmp_path, monkeypatch):
+    """An airplane whose flaps never retract (flap 5-30 deg) has no clean cruise: the
+    longitudinal cases carry no clean-cruise case, and the asset's metadata says why with the
+    variable and its range, while the Table 1 sample and the flight-region cases (the cruise
+    region clipped to flap 5 to 2 deg is left out, the approach one kept) still come (smoke
+    scale)."""
+    from dagster import AssetKey, DagsterInstance, materialize
+
+    from vehicle_assets.metamodels.training_policy import DYNAMIC_TRAINING_POLICY
+    from vehicle_assets.orchestration.assets import design
+    from vehicle_assets.orchestration.io_managers import AssetStorage
+    from vehicle_assets.orchestration.resources import TrainingResource
+
+    monkeypatch.setenv("VEHICLE_ASSETS_HOME", str(tmp_path))
+    config = tmp_path / "flapped.toml"
+    config.write_text(
+        'name = "always flapped"\n[operating_variables]\nflap_deg = [5.0, 30.0]\n',
+        encoding="utf-8",
+    )
+    resources = {
+        "io_manager": AssetStorage(),
+        "scale": ScaleResource(profile_name="smoke"),
+        "aircraft": AircraftResource(path=str(config)),
+        "training": TrainingResource(),
+    }
+    with DagsterInstance.ephemeral() as instance:
+        result = materialize(
+            [design.longitudinal_aero_cases], instance=instance, resources=resources
+        )
+        assert result.success
+        event = instance.get_latest_materialization_event(AssetKey("longitudinal_aero_cases"))
+        metadata = event.asset_materialization.metadata
+    cases = result.output_for_node("longitudinal_aero_cases")
+    n = PROFILES["smoke"].aero_cases
+    regions = DYNAMIC_TRAINING_POLICY.flight_region_cases("longitudinal_aero", n)
+    assert len(cases) == n + regions
+    assert (cases["case_id"] < design_space.CLEAN_CRUISE_CASE_ID_START).all()
+    assert cases["flap_deg"].between(5.0, 30.0).all()
+    assert metadata["clean_cruise_cases"].value == 0
+    assert "flap_deg region (0.0, 0.0) against allowed [5.0, 30.0]" in (
+        metadata["clean_cruise_skipped"].value
+    )

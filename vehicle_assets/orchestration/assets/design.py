@@ -50,10 +50,15 @@ def longitudinal_aero_cases(
         parts.append(
             design_space.sample_flight_region_cases(kind, extra, seed=FLIGHT_REGION_SEEDS[kind])
         )
+    skipped = ""
     if clean:
-        parts.append(
-            design_space.sample_clean_cruise_cases(kind, clean, seed=CLEAN_CRUISE_SEEDS[kind])
-        )
+        try:
+            parts.append(
+                design_space.sample_clean_cruise_cases(kind, clean, seed=CLEAN_CRUISE_SEEDS[kind])
+            )
+        except design_space.DesignSpaceError as error:  # an airplane that never cruises clean
+            skipped, clean = str(error), 0
+            context.log.warning(f"no clean-cruise cases: {skipped}")
     frame = pd.concat(parts, ignore_index=True)
     context.add_output_metadata(
         {
@@ -61,6 +66,7 @@ def longitudinal_aero_cases(
             "table1_cases": n,
             "flight_region_cases": extra,
             "clean_cruise_cases": clean,
+            **({"clean_cruise_skipped": skipped} if skipped else {}),
         }
     )
     return frame

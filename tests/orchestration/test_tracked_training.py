@@ -1,5 +1,5 @@
-"""policy_search's champion for a value output: the best retrain, or the mean of the retrains
-where the training policy names the output in value_mean_outputs."""
+"""tracked_training.policy_search's champion for a value output: the best retrain, or the mean of
+the retrains where the training policy names the output in value_mean_outputs."""
 
 import warnings
 

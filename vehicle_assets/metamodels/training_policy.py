@@ -437,6 +437,12 @@ In the paper-scale rebuild with this profile (CL's and Cm's networks the same as
 clean-cruise cases, for their training sets are) the cruise trim throttle error p90 fell from 0.026
 to 0.013 with no goal missed at cruise or approach, validation R 0.99931 and a fresh-case MAE 1.10x
 the logged one; CDi's error at the 60 cruise trim states went from -6.9 % to -1.9 % on average.
+The margin on R is thin. On search seeds offset by 1 and 2 (benchmarks/training_trials.py on that
+rebuild) the profile's throttle p90 was 0.0167 and 0.0122 but its R 0.99857 and 0.99895 (the
+search chose Nh 19 and 25); CDi's Nh searched over 24-40 gave R 0.99923, 0.99918 and 0.99892 with
+0.0129, 0.0125 and 0.0139, for 1.6x the search time; sqrt(CDi) with the clean-cruise cases gave
+0.0133, 0.0272 and 0.0266. The network_CDi asset check (validation R >= 0.999 at paper scale)
+flags a fit below the goal.
 Measured on the paper-scale training sets: Cn_beta in symmetric flight to
 R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structured terms' three
 retrains run in float32, as their search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh

@@ -6,10 +6,11 @@ on `dynamic_model_validation` as well as on validation MAE. Prints JSON.
 
 A trial trains one output's networks as the rebuild does (`tracked_training.policy_search`, the
 state's own training set and the dynamic profile), with the policy changed as the trial says. Its
-champion (the search's best network) is swapped into the state's stored `dynamic_model_validation`,
-whose network side is recomputed (`validation.renew_network_side`; the physics side is the
-stored one). The trials of `--output Cm` (its base term and its alpha and Mach slopes; its
-champion the best retrain, the paper's rule, unless said):
+champion (the search's best network, or the mean of its retrains where the trial's policy says)
+is swapped into the state's stored `dynamic_model_validation`, whose network side is recomputed
+(`validation.renew_network_side`; the physics side is the stored one). The trials of `--output
+Cm` (its base term and its alpha and Mach slopes; its champion the best retrain, the paper's
+rule, unless said):
 
 - `values`: the values alone;
 - `everywhere`: the slopes at every case, weight 0.03 (the default before the cruise region);

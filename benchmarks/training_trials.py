@@ -67,16 +67,17 @@ BEST = {
     )
 }
 """Cm's champion by the paper's rule, the best retrain (the profile's own: their mean)."""
-_CDI_SEARCH = DYNAMIC_TRAINING_POLICY.value_search["CDi"]
-BEST_OF_THREE = {
-    "value_mean_outputs": (),
-    "value_search": DYNAMIC_TRAINING_POLICY.value_search
-    | {
-        "CDi": dataclasses.replace(
-            _CDI_SEARCH, search=dataclasses.replace(_CDI_SEARCH.search, retrains=3)
-        )
-    },
-}
+
+
+def _cdi_search(**budget: int) -> dict:
+    """The dynamic profile's value searches with CDi's Nh grid or counts changed (`budget`: fields
+    of its SearchBudget)."""
+    cdi = DYNAMIC_TRAINING_POLICY.value_search["CDi"]
+    changed = dataclasses.replace(cdi, search=dataclasses.replace(cdi.search, **budget))
+    return {"value_search": DYNAMIC_TRAINING_POLICY.value_search | {"CDi": changed}}
+
+
+BEST_OF_THREE = {"value_mean_outputs": (), **_cdi_search(retrains=3)}
 """CDi's champion the best of three retrains, as before its mean of five (a retrain's seed depends
 on its index only: the same three networks)."""
 NO_CLEAN_CRUISE = {"clean_cruise_outputs": ()}
@@ -100,15 +101,7 @@ TRIALS: dict[str, dict[str, dict]] = {
         "sqrt-clean": {"output_transforms": {"CDi": "sqrt"}, **BEST_OF_THREE},
         "fourth-root-clean-best": {"value_mean_outputs": ()},
         "fourth-root-clean": {},
-        "fourth-root-clean-nh24-40": {
-            "value_search": DYNAMIC_TRAINING_POLICY.value_search
-            | {
-                "CDi": dataclasses.replace(
-                    _CDI_SEARCH,
-                    search=dataclasses.replace(_CDI_SEARCH.search, nh_start=24, nh_max=40),
-                )
-            }
-        },
+        "fourth-root-clean-nh24-40": _cdi_search(nh_start=24, nh_max=40),
         "log-clean": {"output_transforms": {"CDi": "log"}},
     },
 }

@@ -246,8 +246,8 @@ def test_clean_cruise_cases_hold_the_flaps_at_zero_inside_the_cruise_region():
     (bounds,) = ds.CLEAN_CRUISE_REGIONS[kind]
     for name, (low, high) in bounds.items():
         assert cases[name].between(low, high).all(), name
-        if low < high:
-            assert cases[name].std() > 0.2 * (high - low) / math.sqrt(12), name
+        if low < high:  # uniform: std (high - low) / sqrt(12), estimated to 4 % from 120 cases
+            assert cases[name].std() > 0.8 * (high - low) / math.sqrt(12), name
     for row in cases.drop(columns="case_id").to_dict("records"):
         ds.validate(row)
     assert cases["wing_span_ft"].std() > 0.2 * (140.0 - 100.0) / math.sqrt(12)

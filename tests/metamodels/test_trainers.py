@@ -259,3 +259,37 @@ def test_training_uses_the_tested_jacobian_bit_for_bit(algorithm):
         )
     assert trained.theta.dtype == torch.float64
     assert torch.equal(trained.theta, result.x)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_gram_is_the_exactly_symmetric_jacobian_product(dtype):
+    """_gram (numpy's syrk) equals torch's J'J to rounding, row by row of the batch, and is
+    symmetric bit for bit (the Cholesky factor needs it)."""
+    from vehicle_assets.metamodels.trainers import _gram
+
+    J = torch.randn(3, 500, 61, dtype=torch.float64, generator=torch.Generator().manual_seed(4))
+    G = _gram(J.to(dtype))
+    reference = torch.bmm(J.transpose(1, 2), J)
+    assert G.dtype == dtype and G.shape == (3, 61, 61)
+    assert torch.equal(G, G.transpose(1, 2))
+    tol = 1e-5 if dtype == torch.float32 else 1e-12
+    assert float((G.double() - reference).abs().max() / reference.abs().max()) < tol
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_cholesky_solve_solves_and_flags_a_matrix_that_is_not_positive_definite(dtype):
+    """_cholesky_solve (LAPACK potrf/potrs) solves each SPD system of the batch to rounding and
+    flags a row whose matrix has a negative eigenvalue, without disturbing the others."""
+    from vehicle_assets.metamodels.trainers import _cholesky_solve
+
+    rng = np.random.default_rng(5)
+    M = rng.normal(size=(3, 40, 40))
+    A = M @ M.transpose(0, 2, 1) + 40.0 * np.eye(40)
+    A[1] -= 200.0 * np.eye(40)  # indefinite
+    b = rng.normal(size=(3, 40))
+    x, ok = _cholesky_solve(torch.tensor(A, dtype=dtype), torch.tensor(b, dtype=dtype))
+    assert ok.tolist() == [True, False, True]
+    tol = 1e-4 if dtype == torch.float32 else 1e-11
+    for i in (0, 2):
+        assert np.allclose(x[i].double().numpy(), np.linalg.solve(A[i], b[i]), rtol=tol, atol=tol)
+    assert torch.all(x[1] == 0)

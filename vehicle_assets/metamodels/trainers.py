@@ -31,9 +31,9 @@ from vehicle_assets.metamodels.network import (
 )
 
 TRAINING_ALGORITHMS = ("scg", "lm", "br", "lbfgs")
+"""The trainers by name: MATLAB's trainscg, trainlm, trainbr, and L-BFGS."""
 SLOPE_ALGORITHMS = ("scg", "lbfgs", "lm")
 """The trainers that take derivative (slope) targets: those driven by a loss and its gradient."""
-"""The trainers by name: MATLAB's trainscg, trainlm, trainbr, and L-BFGS."""
 PerfGrad = Callable[..., tuple[torch.Tensor, torch.Tensor]]
 
 
@@ -311,25 +311,38 @@ def scg(
 
 
 def _cholesky_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Solve A x = b for a batch of symmetric positive definite A; second value flags success."""
-    L, info = torch.linalg.cholesky_ex(A)
-    ok = info == 0
-    if not bool(ok.all()):
-        L = torch.where(ok[:, None, None], L, torch.eye(A.shape[-1], dtype=A.dtype))
-    return torch.cholesky_solve(b[:, :, None], L)[:, :, 0], ok
+    """Solve A x = b for a batch of symmetric positive definite A; second value flags success
+    (a failed row's x is 0). By LAPACK's potrf and potrs through scipy (its OpenBLAS): on this
+    project's host (P 457, one thread) 1.1 ms a system against 1.4-2.3 ms for torch's MKL
+    (float64: 1.7 against 2.9 ms), twice per trainlm epoch."""
+    from scipy.linalg import lapack
+
+    single = A.dtype == torch.float32
+    potrf, potrs = (lapack.spotrf, lapack.spotrs) if single else (lapack.dpotrf, lapack.dpotrs)
+    A_np, b_np = A.detach().numpy(), b.detach().numpy()
+    x = np.zeros_like(b_np)
+    ok = np.zeros(len(A_np), dtype=bool)
+    for i in range(len(A_np)):
+        # A is symmetric: its transpose is the same matrix, already in LAPACK's column order
+        factor, info = potrf(A_np[i].T, lower=1, clean=0)
+        if info == 0:
+            x[i], info = potrs(factor, b_np[i], lower=1)
+            ok[i] = info == 0
+    return torch.from_numpy(x), torch.from_numpy(ok)
 
 
-def _gram(J: torch.Tensor, blocks: int = 4) -> torch.Tensor:
-    """J'J (B, P, P) of a batch of Jacobians (B, n, P), computing only the block upper triangle
-    (column blocks i <= j) and mirroring it: about 5/8 of a full bmm's work, exactly symmetric,
-    equal to torch.bmm(J', J) to rounding (n 3000, P 341, float64, one thread: 10.2 -> 6.8 ms)."""
-    P = J.shape[2]
-    edges = [round(i * P / blocks) for i in range(blocks + 1)]
-    G = torch.empty(J.shape[0], P, P, dtype=J.dtype)
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-        block = torch.bmm(J[:, :, lo:hi].transpose(1, 2), J[:, :, lo:])
-        G[:, lo:hi, lo:] = block
-        G[:, lo:, lo:hi] = block.transpose(1, 2)
+def _gram(J: torch.Tensor) -> torch.Tensor:
+    """J'J (B, P, P) of a batch of Jacobians (B, n, P), exactly symmetric, by numpy's BLAS: numpy
+    computes a.T @ a as one symmetric rank-k update (syrk), half a full product's work. On this
+    project's 2-core AMD EPYC host (float32, n 3000, P 457, one thread) numpy's OpenBLAS took
+    12-13 ms against 23 ms for torch's MKL in column blocks and 28 ms for a plain torch.bmm
+    (float64: 22 against 45 ms); the Gram is most of a trainlm epoch
+    (benchmarks/lm_epoch.py)."""
+    B, _, P = J.shape
+    G = torch.empty(B, P, P, dtype=J.dtype)
+    J_np, G_np = J.detach().contiguous().numpy(), G.numpy()
+    for b in range(B):
+        np.matmul(J_np[b].T, J_np[b], out=G_np[b])
     return G
 
 
@@ -654,7 +667,8 @@ def check_training_options(algorithm: object, epochs: object, seed: object) -> i
 
 @contextmanager
 def torch_threads(n: int | None) -> Iterator[None]:
-    """Run the block with n torch intra-op threads (None: leave the setting alone).
+    """Run the block with n torch intra-op threads and n threads in numpy's BLAS (the trainlm
+    Gram, `_gram`) (None: leave both settings alone).
 
     One thread is the robust choice on a shared CPU: with two, a preempted thread stalls every
     small batched product (measured: bursts 10x slower under load).
@@ -662,10 +676,13 @@ def torch_threads(n: int | None) -> Iterator[None]:
     if n is None:
         yield
         return
+    from threadpoolctl import threadpool_limits
+
     previous = torch.get_num_threads()
     torch.set_num_threads(int(n))
     try:
-        yield
+        with threadpool_limits(limits=int(n), user_api="blas"):
+            yield
     finally:
         torch.set_num_threads(previous)
 

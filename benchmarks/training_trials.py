@@ -94,6 +94,11 @@ TRIALS: dict[str, dict[str, dict]] = {
         "cruise": {},
         "cruise-0.01": {"structured_base_slope_weight": {"Cm": 0.01}, **BEST},
         "cruise-0.03": {"structured_base_slope_weight": {"Cm": 0.03}, **BEST},
+        "cruise-mean5": {
+            name: dataclasses.replace(getattr(DYNAMIC_TRAINING_POLICY, name), retrains=5)
+            for name in ("structured_search", "structured_base_search")
+        },
+        "cruise-float64": {"structured_retrain_precision": "float64"},
     },
     "CDi": {
         "values": {"output_transforms": {}, **BEST_OF_THREE, **NO_CLEAN_CRUISE},

@@ -310,39 +310,63 @@ def scg(
     return rec.result(x, start, lambda_=lam_hist.T.numpy().copy())
 
 
+BLAS_DTYPES = (torch.float64,)
+"""The dtypes whose trainlm/trainbr Gram and solve go through numpy's BLAS and scipy's LAPACK
+(`_gram`, `_cholesky_solve`); the others (float32) stay on torch's. On this project's 2-core AMD
+host numpy's OpenBLAS computes the Gram 2x faster than torch's MKL in either precision
+(benchmarks/lm_epoch.py). float32 stays on torch because a float32 trainlm trajectory follows its
+rounding, and the rebuild's validated networks are one draw of it: with every Gram through numpy,
+the paper-scale rebuild's structured networks came out as another draw of the same training (Cm's
+base term chose Nh 33 for 34) and its cruise phugoid frequency error p90 went from 5.2 % to 8.9 %
+(goal 6 %). Over three search seeds (benchmarks/training_trials.py --output Cm --trial cruise)
+torch's path gave 5.2, 9.0 and 5.2 %, numpy's 8.9, 6.1 and 6.3 %: the draws' spread spans the
+goal either way, and this keeps the shipped draw. float64 trainings came out the same to four
+digits (CDi's validation MAE and R)."""
+
+
 def _cholesky_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Solve A x = b for a batch of symmetric positive definite A; second value flags success
-    (a failed row's x is 0). By LAPACK's potrf and potrs through scipy (its OpenBLAS): on this
-    project's host (P 457, one thread) 1.1 ms a system against 1.4-2.3 ms for torch's MKL
-    (float64: 1.7 against 2.9 ms), twice per trainlm epoch."""
+    (a failed row's x is 0 in BLAS_DTYPES, b in the others). In BLAS_DTYPES by LAPACK's potrf and
+    potrs through scipy (its OpenBLAS: on this project's host, P 457, one thread, 1.7 ms a
+    system against 2.9 ms for torch's MKL), else by torch's batched Cholesky."""
+    if A.dtype not in BLAS_DTYPES:
+        L, info = torch.linalg.cholesky_ex(A)
+        ok = info == 0
+        if not bool(ok.all()):
+            L = torch.where(ok[:, None, None], L, torch.eye(A.shape[-1], dtype=A.dtype))
+        return torch.cholesky_solve(b[:, :, None], L)[:, :, 0], ok
     from scipy.linalg import lapack
 
-    single = A.dtype == torch.float32
-    potrf, potrs = (lapack.spotrf, lapack.spotrs) if single else (lapack.dpotrf, lapack.dpotrs)
     A_np, b_np = A.detach().numpy(), b.detach().numpy()
     x = np.zeros_like(b_np)
     ok = np.zeros(len(A_np), dtype=bool)
     for i in range(len(A_np)):
         # A is symmetric: its transpose is the same matrix, already in LAPACK's column order
-        factor, info = potrf(A_np[i].T, lower=1, clean=0)
+        factor, info = lapack.dpotrf(A_np[i].T, lower=1, clean=0)
         if info == 0:
-            x[i], info = potrs(factor, b_np[i], lower=1)
+            x[i], info = lapack.dpotrs(factor, b_np[i], lower=1)
             ok[i] = info == 0
     return torch.from_numpy(x), torch.from_numpy(ok)
 
 
-def _gram(J: torch.Tensor) -> torch.Tensor:
-    """J'J (B, P, P) of a batch of Jacobians (B, n, P), exactly symmetric, by numpy's BLAS: numpy
-    computes a.T @ a as one symmetric rank-k update (syrk), half a full product's work. On this
-    project's 2-core AMD EPYC host (float32, n 3000, P 457, one thread) numpy's OpenBLAS took
-    12-13 ms against 23 ms for torch's MKL in column blocks and 28 ms for a plain torch.bmm
-    (float64: 22 against 45 ms); the Gram is most of a trainlm epoch
-    (benchmarks/lm_epoch.py)."""
+def _gram(J: torch.Tensor, blocks: int = 4) -> torch.Tensor:
+    """J'J (B, P, P) of a batch of Jacobians (B, n, P), exactly symmetric. In BLAS_DTYPES by
+    numpy's BLAS, which computes a.T @ a as one symmetric rank-k update (syrk): on this project's
+    host (n 3000, P 457, one thread) 22 ms against 45 ms for torch's MKL (float32: 12-13 against
+    23 ms). In the others by torch.bmm over the block upper triangle (column blocks i <= j),
+    mirrored: about 5/8 of a full bmm's work (float64: 10.2 -> 6.8 ms)."""
     B, _, P = J.shape
     G = torch.empty(B, P, P, dtype=J.dtype)
-    J_np, G_np = J.detach().contiguous().numpy(), G.numpy()
-    for b in range(B):
-        np.matmul(J_np[b].T, J_np[b], out=G_np[b])
+    if J.dtype in BLAS_DTYPES:
+        J_np, G_np = J.detach().contiguous().numpy(), G.numpy()
+        for b in range(B):
+            np.matmul(J_np[b].T, J_np[b], out=G_np[b])
+        return G
+    edges = [round(i * P / blocks) for i in range(blocks + 1)]
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        block = torch.bmm(J[:, :, lo:hi].transpose(1, 2), J[:, :, lo:])
+        G[:, lo:hi, lo:] = block
+        G[:, lo:, lo:hi] = block.transpose(1, 2)
     return G
 
 

@@ -293,3 +293,22 @@ def test_cholesky_solve_solves_and_flags_a_matrix_that_is_not_positive_definite(
     tol = 1e-4 if dtype == torch.float32 else 1e-11
     for i in (0, 2):
         assert np.allclose(x[i].double().numpy(), np.linalg.solve(A[i], b[i]), rtol=tol, atol=tol)
+
+
+def test_torch_threads_limits_numpy_blas_and_restores_it():
+    """Inside torch_threads(1) numpy's and scipy's BLAS run one thread, as torch does (two steps
+    of a rebuild share two cores); outside, the previous counts come back."""
+    import scipy.linalg  # noqa: F401  (loads scipy's BLAS too)
+    from threadpoolctl import threadpool_info
+
+    def counts():
+        return {
+            i["filepath"]: i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"
+        }
+
+    before = counts()
+    assert before, "numpy's BLAS is visible to threadpoolctl"
+    with torch_threads(1):
+        assert set(counts().values()) == {1}
+        assert torch.get_num_threads() == 1
+    assert counts() == before

@@ -320,8 +320,9 @@ the paper-scale rebuild's structured networks came out as another draw of the sa
 base term chose Nh 33 for 34) and its cruise phugoid frequency error p90 went from 5.2 % to 8.9 %
 (goal 6 %). Over three search seeds (benchmarks/training_trials.py --output Cm --trial cruise)
 torch's path gave 5.2, 9.0 and 5.2 %, numpy's 8.9, 6.1 and 6.3 %: the draws' spread spans the
-goal either way, and this keeps the shipped draw. float64 trainings came out the same to four
-digits (CDi's validation MAE and R)."""
+goal either way, and this keeps the shipped draw. With float64 alone through numpy the rebuild's
+float64-trained networks came out the same to six digits (CDi's validation MAE and R) and every
+figure of its dynamic-model validation the same."""
 
 
 def _cholesky_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -354,7 +355,8 @@ def _gram(J: torch.Tensor, blocks: int = 4) -> torch.Tensor:
     numpy's BLAS, which computes a.T @ a as one symmetric rank-k update (syrk): on this project's
     host (n 3000, P 457, one thread) 22 ms against 45 ms for torch's MKL (float32: 12-13 against
     23 ms). In the others by torch.bmm over the block upper triangle (column blocks i <= j),
-    mirrored: about 5/8 of a full bmm's work (float64: 10.2 -> 6.8 ms)."""
+    mirrored: about 5/8 of a full bmm's work (measured in float64, n 3000, P 341: 10.2 -> 6.8 ms
+    against one full bmm)."""
     B, _, P = J.shape
     G = torch.empty(B, P, P, dtype=J.dtype)
     if J.dtype in BLAS_DTYPES:
@@ -691,8 +693,8 @@ def check_training_options(algorithm: object, epochs: object, seed: object) -> i
 
 @contextmanager
 def torch_threads(n: int | None) -> Iterator[None]:
-    """Run the block with n torch intra-op threads and n threads in numpy's BLAS (the trainlm
-    Gram, `_gram`) (None: leave both settings alone).
+    """Run the block with n torch intra-op threads and n threads in numpy's and scipy's BLAS
+    (trainlm's float64 Gram and solve, `_gram`, `_cholesky_solve`) (None: leave both alone).
 
     One thread is the robust choice on a shared CPU: with two, a preempted thread stalls every
     small batched product (measured: bursts 10x slower under load).

@@ -7,11 +7,12 @@ One trainlm training (trainers.levenberg_marquardt) of a k-Nh-1 tanh network on 
 synthetic target (the shape of a structured lateral term at paper scale: 17 inputs, 3,000 cases,
 Nh 24, float32, one thread, as in a rebuild's training step), run with each pair of backends for
 the two products that dominate it:
-- the Gram J'J: `numpy` (numpy's a.T @ a, a BLAS syrk: trainers._gram's path for
-  trainers.BLAS_DTYPES) or `torch` (torch.bmm over column blocks of the upper triangle, mirrored:
-  its path for the other dtypes);
-- the solve of (J'J + mu I) dx = J'e: `lapack` (scipy's potrf/potrs: trainers._cholesky_solve's
-  path for BLAS_DTYPES) or `torch` (torch.linalg.cholesky_ex and cholesky_solve).
+- the Gram J'J: `numpy` (trainers._blas_gram: numpy's a.T @ a, a BLAS syrk; trainers._gram's
+  path for trainers.BLAS_DTYPES) or `torch` (trainers._torch_gram: torch.bmm over column blocks
+  of the upper triangle, mirrored; its path for the other dtypes);
+- the solve of (J'J + mu I) dx = J'e: `lapack` (trainers._lapack_solve: scipy's potrf/potrs) or
+  `torch` (trainers._torch_solve: torch.linalg.cholesky_ex and cholesky_solve), chosen by dtype
+  the same way.
 The variants alternate within each repeat, so the host's drift falls on all of them alike. Per
 variant: the median wall time and the median time inside the Gram and the solve; the ratios to
 the (torch, torch) pair; and the largest difference of the trained weights from that pair's (the
@@ -32,57 +33,8 @@ import torch
 from vehicle_assets.metamodels import trainers
 from vehicle_assets.metamodels.network import BatchedNetwork, MapMinMax, seed_generator
 
-
-def numpy_gram(J: torch.Tensor) -> torch.Tensor:
-    """J'J by numpy's a.T @ a (one BLAS syrk per batch row)."""
-    B, _, P = J.shape
-    G = torch.empty(B, P, P, dtype=J.dtype)
-    J_np, G_np = J.contiguous().numpy(), G.numpy()
-    for b in range(B):
-        np.matmul(J_np[b].T, J_np[b], out=G_np[b])
-    return G
-
-
-def torch_gram(J: torch.Tensor, blocks: int = 4) -> torch.Tensor:
-    """J'J: the block upper triangle by torch.bmm, mirrored."""
-    P = J.shape[2]
-    edges = [round(i * P / blocks) for i in range(blocks + 1)]
-    G = torch.empty(J.shape[0], P, P, dtype=J.dtype)
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-        block = torch.bmm(J[:, :, lo:hi].transpose(1, 2), J[:, :, lo:])
-        G[:, lo:hi, lo:] = block
-        G[:, lo:, lo:hi] = block.transpose(1, 2)
-    return G
-
-
-def lapack_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """The solve by scipy's LAPACK potrf/potrs, row by row."""
-    from scipy.linalg import lapack
-
-    single = A.dtype == torch.float32
-    potrf, potrs = (lapack.spotrf, lapack.spotrs) if single else (lapack.dpotrf, lapack.dpotrs)
-    A_np, b_np = A.numpy(), b.numpy()
-    x = np.zeros_like(b_np)
-    ok = np.zeros(len(A_np), dtype=bool)
-    for i in range(len(A_np)):
-        factor, info = potrf(A_np[i].T, lower=1, clean=0)
-        if info == 0:
-            x[i], info = potrs(factor, b_np[i], lower=1)
-            ok[i] = info == 0
-    return torch.from_numpy(x), torch.from_numpy(ok)
-
-
-def torch_cholesky_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """The solve by torch's batched Cholesky."""
-    L, info = torch.linalg.cholesky_ex(A)
-    ok = info == 0
-    if not bool(ok.all()):
-        L = torch.where(ok[:, None, None], L, torch.eye(A.shape[-1], dtype=A.dtype))
-    return torch.cholesky_solve(b[:, :, None], L)[:, :, 0], ok
-
-
-GRAMS = {"numpy": numpy_gram, "torch": torch_gram}
-SOLVES = {"lapack": lapack_solve, "torch": torch_cholesky_solve}
+GRAMS = {"numpy": trainers._blas_gram, "torch": trainers._torch_gram}
+SOLVES = {"lapack": trainers._lapack_solve, "torch": trainers._torch_solve}
 
 
 def synthetic(cases: int, inputs: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

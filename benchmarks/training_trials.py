@@ -17,6 +17,8 @@ rule, unless said):
 - `cruise-best`: the slopes in training_policy.CRUISE_SLOPE_REGION, weight 0.003;
 - `cruise`: the same, the champion the mean of the retrains (the profile itself);
 - `cruise-0.01`, `cruise-0.03`: the region at a larger weight.
+- `cruise-mean5`: the profile with five retrains per term, the champion their mean;
+- `cruise-float64`: the profile with the retrains in float64 (its search stays float32).
 
 The trials of `--output CDi` (its output transformation, metamodels.output_transforms; its
 clean-cruise cases at flap 0, design_space.CLEAN_CRUISE_REGIONS, which a trial without them marks

@@ -262,26 +262,36 @@ def test_training_uses_the_tested_jacobian_bit_for_bit(algorithm):
 
 
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
-def test_gram_is_the_exactly_symmetric_jacobian_product(dtype):
-    """_gram (numpy's syrk in float64, torch's blocks in float32) equals J'J to rounding, row by
-    row of the batch, and is symmetric bit for bit (the Cholesky factor needs it)."""
-    from vehicle_assets.metamodels.trainers import _gram
+@pytest.mark.parametrize("backend", ["_gram", "_blas_gram", "_torch_gram"])
+def test_gram_is_the_exactly_symmetric_jacobian_product(backend, dtype):
+    """_gram (numpy's syrk, _blas_gram, in float64; torch's blocks, _torch_gram, in float32) and
+    each backend in either dtype equal J'J to rounding, row by row of the batch. syrk's is
+    symmetric bit for bit; torch's blocks mirror the off-diagonal blocks but compute each
+    diagonal block by a full product, symmetric to rounding only."""
+    from vehicle_assets.metamodels import trainers
 
     J = torch.randn(3, 500, 61, dtype=torch.float64, generator=torch.Generator().manual_seed(4))
-    G = _gram(J.to(dtype))
+    G = getattr(trainers, backend)(J.to(dtype))
     reference = torch.bmm(J.transpose(1, 2), J)
     assert G.dtype == dtype and G.shape == (3, 61, 61)
-    assert torch.equal(G, G.transpose(1, 2))
     tol = 1e-5 if dtype == torch.float32 else 1e-12
+    if backend == "_blas_gram" or (backend == "_gram" and dtype in trainers.BLAS_DTYPES):
+        assert torch.equal(G, G.transpose(1, 2))
+    else:
+        assert float((G - G.transpose(1, 2)).abs().max() / G.abs().max()) < tol
     assert float((G.double() - reference).abs().max() / reference.abs().max()) < tol
 
 
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
-def test_cholesky_solve_solves_and_flags_a_matrix_that_is_not_positive_definite(dtype):
-    """_cholesky_solve (LAPACK's potrf/potrs in float64, torch's Cholesky in float32) solves each
-    SPD system of the batch to rounding and flags a row whose matrix has a negative eigenvalue,
-    without disturbing the others."""
-    from vehicle_assets.metamodels.trainers import _cholesky_solve
+@pytest.mark.parametrize("backend", ["_cholesky_solve", "_lapack_solve", "_torch_solve"])
+def test_cholesky_solve_solves_and_flags_a_matrix_that_is_not_positive_definite(backend, dtype):
+    """_cholesky_solve (LAPACK's potrf/potrs, _lapack_solve, in float64; torch's Cholesky,
+    _torch_solve, in float32) and each backend in either dtype solve each SPD system of the
+    batch to rounding and flag a row whose matrix has a negative eigenvalue, without disturbing
+    the others."""
+    from vehicle_assets.metamodels import trainers
+
+    _cholesky_solve = getattr(trainers, backend)
 
     rng = np.random.default_rng(5)
     M = rng.normal(size=(3, 40, 40))

@@ -326,45 +326,64 @@ figure of its dynamic-model validation the same."""
 
 
 def _cholesky_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Solve A x = b for a batch of symmetric positive definite A; second value flags success
-    (a failed row's x is 0 in BLAS_DTYPES, b in the others). In BLAS_DTYPES by LAPACK's potrf and
-    potrs through scipy (its OpenBLAS: on this project's host, P 457, one thread, 1.7 ms a
-    system against 2.9 ms for torch's MKL), else by torch's batched Cholesky."""
-    if A.dtype not in BLAS_DTYPES:
-        L, info = torch.linalg.cholesky_ex(A)
-        ok = info == 0
-        if not bool(ok.all()):
-            L = torch.where(ok[:, None, None], L, torch.eye(A.shape[-1], dtype=A.dtype))
-        return torch.cholesky_solve(b[:, :, None], L)[:, :, 0], ok
+    """Solve A x = b for a batch of symmetric positive definite A; second value flags success.
+    In BLAS_DTYPES by `_lapack_solve` (on this project's host, P 457, one thread, 1.7 ms a system
+    against 2.9 ms), else by `_torch_solve`."""
+    return (_lapack_solve if A.dtype in BLAS_DTYPES else _torch_solve)(A, b)
+
+
+def _torch_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """`_cholesky_solve` by torch's batched Cholesky (a failed row's x is b)."""
+    L, info = torch.linalg.cholesky_ex(A)
+    ok = info == 0
+    if not bool(ok.all()):
+        L = torch.where(ok[:, None, None], L, torch.eye(A.shape[-1], dtype=A.dtype))
+    return torch.cholesky_solve(b[:, :, None], L)[:, :, 0], ok
+
+
+def _lapack_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """`_cholesky_solve` by LAPACK's potrf and potrs through scipy (its OpenBLAS), row by row (a
+    failed row's x is 0)."""
     from scipy.linalg import lapack
 
+    single = A.dtype == torch.float32
+    potrf, potrs = (lapack.spotrf, lapack.spotrs) if single else (lapack.dpotrf, lapack.dpotrs)
     A_np, b_np = A.detach().numpy(), b.detach().numpy()
     x = np.zeros_like(b_np)
     ok = np.zeros(len(A_np), dtype=bool)
     for i in range(len(A_np)):
         # A is symmetric: its transpose is the same matrix, already in LAPACK's column order
-        factor, info = lapack.dpotrf(A_np[i].T, lower=1, clean=0)
+        factor, info = potrf(A_np[i].T, lower=1, clean=0)
         if info == 0:
-            x[i], info = lapack.dpotrs(factor, b_np[i], lower=1)
+            x[i], info = potrs(factor, b_np[i], lower=1)
             ok[i] = info == 0
     return torch.from_numpy(x), torch.from_numpy(ok)
 
 
-def _gram(J: torch.Tensor, blocks: int = 4) -> torch.Tensor:
-    """J'J (B, P, P) of a batch of Jacobians (B, n, P), exactly symmetric. In BLAS_DTYPES by
-    numpy's BLAS, which computes a.T @ a as one symmetric rank-k update (syrk): on this project's
-    host (n 3000, P 457, one thread) 22 ms against 45 ms for torch's MKL (float32: 12-13 against
-    23 ms). In the others by torch.bmm over the block upper triangle (column blocks i <= j),
-    mirrored: about 5/8 of a full bmm's work (measured in float64, n 3000, P 341: 10.2 -> 6.8 ms
-    against one full bmm)."""
+def _gram(J: torch.Tensor) -> torch.Tensor:
+    """J'J (B, P, P) of a batch of Jacobians (B, n, P): in BLAS_DTYPES by `_blas_gram` (exactly
+    symmetric) (on this project's host, n 3000, P 457, one thread, 22 ms against 45 ms for
+    `_torch_gram`; float32: 12-13 against 23 ms), else by `_torch_gram`."""
+    return (_blas_gram if J.dtype in BLAS_DTYPES else _torch_gram)(J)
+
+
+def _blas_gram(J: torch.Tensor) -> torch.Tensor:
+    """`_gram` by numpy's BLAS, which computes a.T @ a as one symmetric rank-k update (syrk)."""
     B, _, P = J.shape
     G = torch.empty(B, P, P, dtype=J.dtype)
-    if J.dtype in BLAS_DTYPES:
-        J_np, G_np = J.detach().contiguous().numpy(), G.numpy()
-        for b in range(B):
-            np.matmul(J_np[b].T, J_np[b], out=G_np[b])
-        return G
+    J_np, G_np = J.detach().contiguous().numpy(), G.numpy()
+    for b in range(B):
+        np.matmul(J_np[b].T, J_np[b], out=G_np[b])
+    return G
+
+
+def _torch_gram(J: torch.Tensor, blocks: int = 4) -> torch.Tensor:
+    """`_gram` by torch.bmm over the block upper triangle (column blocks i <= j), mirrored (each
+    diagonal block is a full product's, so symmetric to rounding only): about 5/8 of a full
+    bmm's work (measured in float64, n 3000, P 341: 10.2 -> 6.8 ms against one full bmm)."""
+    P = J.shape[2]
     edges = [round(i * P / blocks) for i in range(blocks + 1)]
+    G = torch.empty(J.shape[0], P, P, dtype=J.dtype)
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         block = torch.bmm(J[:, :, lo:hi].transpose(1, 2), J[:, :, lo:])
         G[:, lo:hi, lo:] = block

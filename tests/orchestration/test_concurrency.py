@@ -322,3 +322,22 @@ def test_every_case_and_run_starts_before_any_training():
     assert min(map(priority, runs)) > max(map(priority, networks))
     aero = {k for k in runs if "aero" in k.path[-1]}
     assert len(aero) == 4 and min(map(priority, aero)) > max(map(priority, runs - aero))
+
+
+def test_the_forkserver_leaves_mlflow_s_stores_and_package_map_loaded_for_its_forks():
+    """After step_preload, MLflow's SQL stores are imported and its package-to-module map (which
+    every `log_model` reads) is built, so no forked step scans the installed distributions
+    again: the map then names the packages the pyfunc's pinned requirements list."""
+    probe = (
+        "import sys; import vehicle_assets.orchestration.step_preload as p; "
+        "from mlflow.utils import requirements_utils as r; "
+        "print(p.MLFLOW_WARMED, 'mlflow.store.tracking.sqlalchemy_store' in sys.modules, "
+        "'mlflow.store.model_registry.sqlalchemy_store' in sys.modules, "
+        "all(n in r._PACKAGES_TO_MODULES for n in ('torch', 'numpy', 'mlflow')))"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "DAGSTER_HOME"}
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["True"] * 4

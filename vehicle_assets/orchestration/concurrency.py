@@ -48,7 +48,8 @@ PRELOAD_MODULES = (
 """What the multiprocess executor's forkserver imports once, before it forks a process per step:
 the code location and the heavy libraries its steps use (torch, MLflow, Aviary, chaospy,
 matplotlib), and last `step_preload`, which opens and closes the run's Dagster instance so that
-its storage modules are loaded too (1.2 s of each forked step's start before). torch._dynamo is
+its storage modules are loaded too (1.2 s of each forked step's start before), and loads
+MLflow's SQL stores and its package map (1.4 s of each MLflow step before). torch._dynamo is
 named because torch.func's jacrev, which every trim and linearisation calls, imports it on its
 first call: 1.2-2.2 s of each dynamics and report step before (its objects cost every forked
 step 0.5 s of garbage collection until step_preload froze the preloaded heap). A spawned step

@@ -8,6 +8,13 @@ in each process (alembic, SQLAlchemy's dialects, Dagster's storage, daemon and g
 leaves those modules loaded in every fork. Closing it again before any fork leaves no connection
 to share: Dagster's SQLite and Postgres storages hold none between calls (NullPool).
 
+Then it does once what MLflow does at the start of every step that logs or loads a model
+(`warm_mlflow`): it imports MLflow's SQL tracking and registry stores (143 modules that the
+Dagster storage did not already load: 0.6 s) and builds MLflow's map from installed packages to
+their modules, which every `log_model` reads to check the pinned requirements (a scan of every
+installed distribution: 0.7-0.8 s). Both measured on this 2-core machine, in a process that had
+imported the other preload modules and opened the instance.
+
 Last, it freezes the garbage collector's view of everything imported (`gc.freeze`, as the
 Python documentation advises before forking without exec).
 
@@ -34,7 +41,21 @@ def open_and_close_instance() -> bool:
         return False
 
 
+def warm_mlflow() -> bool:
+    """Import MLflow's SQL stores and build its package-to-module map; whether it did."""
+    try:
+        import mlflow.store.model_registry.sqlalchemy_store  # noqa: F401
+        import mlflow.store.tracking.sqlalchemy_store  # noqa: F401
+        from mlflow.utils import requirements_utils
+
+        requirements_utils._init_packages_to_modules_map()  # filled once, read by every fork
+        return bool(requirements_utils._PACKAGES_TO_MODULES)
+    except Exception:  # an optimisation: a step builds what it needs itself
+        return False
+
+
 OPENED = open_and_close_instance()
+MLFLOW_WARMED = warm_mlflow()
 # Everything imported so far moves to the collector's permanent generation, so that a forked
 # step's garbage collections skip it: they traversed the whole inherited heap (570,000 objects
 # with torch._dynamo preloaded), and in a forked process that also copies every page they touch.

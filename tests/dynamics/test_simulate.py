@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from vehicle_assets.dynamics import doublet, linearize, simulate, step, trim
+from vehicle_assets.dynamics import doublet, linearize, simulate, simulate_batch, step, trim
+from vehicle_assets.dynamics.eom import INPUT_NAMES
 from vehicle_assets.dynamics.simulate import plot_time_history
 from vehicle_assets.units import FT_M
 
@@ -83,3 +84,67 @@ def test_time_history_columns_and_plot(b747):
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+def test_a_batch_is_as_accurate_as_its_cases_simulated_one_at_a_time(b747):
+    """Two doublets integrated as one system (elevator to 3 s, aileron to 2 s): each
+    history ends at its own t_final on the output grid, and differs from a tightly integrated
+    single simulation (rtol = atol = 1e-11) by no more than that case simulated alone at the
+    default tolerances does, within a factor of 10 and 1e-6 of the state's peak."""
+    vehicle, point, _ = b747
+    amplitude = math.radians(2.0)
+    finals = {"elevator": 3.0, "aileron": 2.0}
+    inputs = [{name: doublet(amplitude, 1.0, 1.0)} for name in finals]
+    histories = simulate_batch(vehicle, point, inputs, list(finals.values()), dt_output=0.1)
+    for (name, t_final), case, batched in zip(finals.items(), inputs, histories, strict=True):
+        alone = simulate(vehicle, point, case, t_final, dt_output=0.1)
+        tight = simulate(vehicle, point, case, t_final, dt_output=0.1, rtol=1e-11, atol=1e-11)
+        assert batched.index.equals(alone.index)
+        assert batched.index[-1] == pytest.approx(t_final)
+        states = list(alone.columns[:12])
+        peak = tight[states].abs().max()
+        error_batched = (batched[states] - tight[states]).abs().max()
+        error_alone = (alone[states] - tight[states]).abs().max()
+        assert (error_batched <= 10 * error_alone + 1e-6 * peak).all(), name
+        for j, control in enumerate(INPUT_NAMES):  # its own doublet only, about the trim
+            offset = batched[control].to_numpy() - point.controls[j]
+            expected = amplitude if control == name else 0.0
+            assert np.abs(offset).max() == pytest.approx(expected, abs=1e-15), (name, control)
+
+
+def test_a_batch_names_what_it_cannot_simulate(b747):
+    """No case, a t_final that is not positive, initial states of the wrong shape and an
+    unknown input are ValueErrors that name them."""
+    vehicle, point, _ = b747
+    with pytest.raises(ValueError, match="inputs holds no case"):
+        simulate_batch(vehicle, point, [])
+    with pytest.raises(ValueError, match=r"t_final must be finite and > 0 s .*-1\.0"):
+        simulate_batch(vehicle, point, [None, None], [5.0, -1.0])
+    with pytest.raises(ValueError, match=r"initial_states must hold 2 rows of 12 states"):
+        simulate_batch(vehicle, point, [None, None], 5.0, initial_states=[point.state])
+    with pytest.raises(ValueError, match="unknown inputs \\['flap'\\]"):
+        simulate_batch(vehicle, point, [None, {"flap": step(0.1)}], 5.0)
+
+
+def test_an_input_that_jumps_at_a_breakpoint_is_not_read_before_it(b747, monkeypatch):
+    """The 1 s of trim before a doublet starts at t = 1 s is one smooth segment: the integrator
+    takes its 60-odd evaluations there, as it does with no input at all (within 20 %). Reading
+    the doublet's +A at t = 1 s itself made the segment's last steps straddle the jump: 693
+    evaluations before this was mended."""
+    import importlib
+
+    simulate_module = importlib.import_module("vehicle_assets.dynamics.simulate")  # the module
+    vehicle, point, _ = b747
+    calls = []
+    counted = simulate_module.evaluate
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return counted(*args, **kwargs)
+
+    monkeypatch.setattr(simulate_module, "evaluate", counting)
+    simulate(vehicle, point, None, t_final=1.0, dt_output=0.1)
+    without_input = len(calls)
+    calls.clear()
+    simulate(vehicle, point, {"elevator": doublet(math.radians(2.0), 1.0, 1.0)}, 1.0, dt_output=0.1)
+    assert len(calls) <= 1.2 * without_input

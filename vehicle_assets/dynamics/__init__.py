@@ -5,7 +5,7 @@ from vehicle_assets.dynamics.handling_qualities import handling_qualities, handl
 from vehicle_assets.dynamics.linearize import Linearization, linearize, linearize_batch
 from vehicle_assets.dynamics.modes import modes, modes_batch
 from vehicle_assets.dynamics.physics_vehicle import physics_vehicle, physics_vehicle_batch
-from vehicle_assets.dynamics.simulate import doublet, simulate, step
+from vehicle_assets.dynamics.simulate import doublet, simulate, simulate_batch, step
 from vehicle_assets.dynamics.stability_derivatives import StabilityDerivativeAero
 from vehicle_assets.dynamics.trim import TrimError, TrimPoint, coordinated_turn, trim, trim_batch
 from vehicle_assets.dynamics.vehicle import (
@@ -35,6 +35,7 @@ __all__ = [
     "physics_vehicle",
     "physics_vehicle_batch",
     "simulate",
+    "simulate_batch",
     "step",
     "trim",
     "trim_batch",

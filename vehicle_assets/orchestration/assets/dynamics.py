@@ -217,18 +217,21 @@ def baseline_doublet_responses(
     mlflow: MLflowTracking,
     parametric_dynamic_model: dict,
 ) -> pd.DataFrame:
-    """Nonlinear responses of the baseline at cruise to elevator, aileron and rudder doublets."""
+    """Nonlinear responses of the baseline at cruise to elevator, aileron and rudder doublets
+    (simulated together: one network evaluation per step for the three)."""
     from vehicle_assets.dynamics.analysis import CRUISE, baseline_point
-    from vehicle_assets.dynamics.simulate import doublet, simulate
+    from vehicle_assets.dynamics.simulate import doublet, simulate_batch
 
     models = load_recorded_networks(parametric_dynamic_model, mlflow)
     vehicle, point = baseline_point(models, CRUISE)
     amplitude = math.radians(2.0)
-    histories = []
-    for control, t_final in (("elevator", 30.0), ("aileron", 20.0), ("rudder", 30.0)):
-        history = simulate(vehicle, point, {control: doublet(amplitude, 1.0, 1.0)}, t_final)
-        histories.append(history.reset_index().assign(input=control))
-    frame = pd.concat(histories, ignore_index=True)
+    cases = {"elevator": 30.0, "aileron": 20.0, "rudder": 30.0}
+    inputs = [{control: doublet(amplitude, 1.0, 1.0)} for control in cases]
+    histories = simulate_batch(vehicle, point, inputs, list(cases.values()))
+    frame = pd.concat(
+        [h.reset_index().assign(input=c) for c, h in zip(cases, histories, strict=True)],
+        ignore_index=True,
+    )
     context.add_output_metadata(
         {
             "trim": MetadataValue.json(point.as_dict()),

@@ -443,3 +443,38 @@ def test_the_bonferroni_bound_for_one_and_nine_outputs():
 
     assert bonferroni_sigmas(1) == pytest.approx(3.205, abs=0.01)
     assert bonferroni_sigmas(9) == pytest.approx(3.79, abs=0.01)
+
+
+def test_univariate_polynomials_are_computed_once_per_marginal(monkeypatch):
+    """Two equal truncated normals and a normal: chaospy computes each distinct marginal once
+    and never again in the process, with values equal to its own polynomials bit for bit; a
+    marginal that differs in one parameter (by 1e-12) gets its own."""
+    import chaospy
+
+    from vehicle_assets.uncertainty import propagation
+
+    monkeypatch.setattr(propagation, "_ORTHONORMAL", {})
+    original = chaospy.generate_expansion
+    computed = []
+
+    def recorded(order, marginal, **kwargs):
+        computed.append(repr(marginal))
+        return original(order, marginal, **kwargs)
+
+    monkeypatch.setattr(chaospy, "generate_expansion", recorded)
+    factor = {"lower": 0.5, "upper": 1.5, "mu": 1.0, "sigma": 0.1}
+    joint = chaospy.J(
+        chaospy.Normal(0.1, 0.2), chaospy.TruncNormal(**factor), chaospy.TruncNormal(**factor)
+    )
+    first = propagation.univariate_polynomials(joint, 3)
+    again = propagation.univariate_polynomials(joint, 3)
+    assert len(computed) == 2
+    x = np.linspace(0.6, 1.4, 9)
+    for i, (a, b) in enumerate(zip(first, again, strict=True)):
+        expected = original(3, joint[i], normed=True)(x)
+        assert np.array_equal(a(x), expected) and np.array_equal(b(x), expected)
+    shifted = chaospy.J(
+        chaospy.Normal(0.1, 0.2), chaospy.TruncNormal(**{**factor, "sigma": 0.1 + 1e-12})
+    )
+    propagation.univariate_polynomials(shifted, 3)
+    assert len(computed) == 3

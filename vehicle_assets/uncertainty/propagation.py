@@ -251,16 +251,39 @@ def _joint_expansion(order: int, distribution):
     return chaospy.generate_expansion(order, distribution, normed=True)
 
 
+_ORTHONORMAL: dict[tuple[str, int], Any] = {}
+"""chaospy's orthonormal polynomials by (marginal's repr, order), kept for the process."""
+_ORTHONORMAL_CACHED = ("Normal", "Uniform", "TruncNormal")
+"""The marginals `distributions.joint` builds, whose repr names every parameter at full
+precision (Python's float repr): only these are cached by their repr."""
+
+
 def univariate_polynomials(distribution, order: int) -> list:
-    """chaospy's orthonormal polynomials of degrees 0..order of each marginal."""
+    """chaospy's orthonormal polynomials of degrees 0..order of each marginal.
+
+    A marginal already met in this process (the same family and parameters: the three inertia
+    factors of a report share one, and each condition and study repeats them) reuses its
+    polynomials: chaospy's discretised Stieltjes takes 0.1-0.3 s per truncated normal.
+    """
     import chaospy
 
-    if len(distribution) == 1:
-        return [chaospy.generate_expansion(order, distribution, normed=True)]
-    return [
-        chaospy.generate_expansion(order, distribution[i], normed=True)
-        for i in range(len(distribution))
-    ]
+    marginals = (
+        [distribution]
+        if len(distribution) == 1
+        else [distribution[i] for i in range(len(distribution))]
+    )
+    out = []
+    for marginal in marginals:
+        cacheable = type(marginal).__name__ in _ORTHONORMAL_CACHED
+        key = (repr(marginal), order)
+        if not cacheable or key not in _ORTHONORMAL:
+            polynomials = chaospy.generate_expansion(order, marginal, normed=True)
+            if not cacheable:
+                out.append(polynomials)
+                continue
+            _ORTHONORMAL[key] = polynomials
+        out.append(_ORTHONORMAL[key].copy())
+    return out
 
 
 def _total_degree_indices(d: int, order: int) -> np.ndarray:

@@ -243,24 +243,46 @@ def test_the_forkserver_opens_and_closes_an_existing_instance_and_never_raises(
     assert step_preload.open_and_close_instance() is False
 
 
-def test_the_forkserver_freezes_the_preloaded_heap_for_its_forks():
-    """Importing step_preload, the last preload module, moves every object loaded before it to
-    the collector's permanent generation (a forked step's collections then skip the inherited
-    heap); a process that has not imported it has frozen nothing."""
+@pytest.fixture(scope="module")
+def preloaded_probe() -> list[str]:
+    """What a process that imported step_preload, the last preload module, shows (one
+    subprocess for the tests that read it): the collector's freeze count before any import,
+    the objects loaded before step_preload and the freeze count after it; whether MLflow was
+    warmed, its two SQL stores are imported and its package map names torch, numpy and mlflow."""
     probe = (
         "import gc, sys; before = gc.get_freeze_count(); import vehicle_assets.definitions; "
         "loaded = len(gc.get_objects()); "
-        "import vehicle_assets.orchestration.step_preload; "
-        "print(before, loaded, gc.get_freeze_count())"
+        "import vehicle_assets.orchestration.step_preload as p; "
+        "from mlflow.utils import requirements_utils as r; "
+        "print(before, loaded, gc.get_freeze_count(), p.MLFLOW_WARMED, "
+        "'mlflow.store.tracking.sqlalchemy_store' in sys.modules, "
+        "'mlflow.store.model_registry.sqlalchemy_store' in sys.modules, "
+        "all(n in r._PACKAGES_TO_MODULES for n in ('torch', 'numpy', 'mlflow')))"
     )
     env = {k: v for k, v in os.environ.items() if k != "DAGSTER_HOME"}
     out = subprocess.run(
         [sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=120
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    before, loaded, frozen = map(int, out.stdout.split())
+    return out.stdout.split()
+
+
+def test_the_forkserver_freezes_the_preloaded_heap_for_its_forks(preloaded_probe):
+    """Importing step_preload, the last preload module, moves every object loaded before it to
+    the collector's permanent generation (a forked step's collections then skip the inherited
+    heap); a process that has not imported it has frozen nothing."""
+    before, loaded, frozen = map(int, preloaded_probe[:3])
     assert before == 0
     assert loaded > 50_000 and frozen >= loaded
+
+
+def test_the_forkserver_leaves_mlflow_s_stores_and_package_map_loaded_for_its_forks(
+    preloaded_probe,
+):
+    """After step_preload, MLflow's SQL stores are imported and its package-to-module map (which
+    every `log_model` reads) is built, so no forked step scans the installed distributions
+    again: the map then names the packages the pyfunc's pinned requirements list."""
+    assert preloaded_probe[3:] == ["True"] * 4
 
 
 def _graph_and_priority():
@@ -322,22 +344,3 @@ def test_every_case_and_run_starts_before_any_training():
     assert min(map(priority, runs)) > max(map(priority, networks))
     aero = {k for k in runs if "aero" in k.path[-1]}
     assert len(aero) == 4 and min(map(priority, aero)) > max(map(priority, runs - aero))
-
-
-def test_the_forkserver_leaves_mlflow_s_stores_and_package_map_loaded_for_its_forks():
-    """After step_preload, MLflow's SQL stores are imported and its package-to-module map (which
-    every `log_model` reads) is built, so no forked step scans the installed distributions
-    again: the map then names the packages the pyfunc's pinned requirements list."""
-    probe = (
-        "import sys; import vehicle_assets.orchestration.step_preload as p; "
-        "from mlflow.utils import requirements_utils as r; "
-        "print(p.MLFLOW_WARMED, 'mlflow.store.tracking.sqlalchemy_store' in sys.modules, "
-        "'mlflow.store.model_registry.sqlalchemy_store' in sys.modules, "
-        "all(n in r._PACKAGES_TO_MODULES for n in ('torch', 'numpy', 'mlflow')))"
-    )
-    env = {k: v for k, v in os.environ.items() if k != "DAGSTER_HOME"}
-    out = subprocess.run(
-        [sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=120
-    )
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["True"] * 4

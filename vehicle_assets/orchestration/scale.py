@@ -102,7 +102,10 @@ PROFILES: dict[str, ScaleProfile] = {
         nh_step=4,
         nh_max=12,
         repeats=1,
-        epochs=400,
+        # 150, from 400 (trainlm's cap made that 300; trainbr's thrust and sfc ran 400): every
+        # smoke network's validation R stayed the same to 1e-3 (Cm 0.9979 -> 0.9981) and the
+        # network steps took 105 s, not 125 s (`benchmarks/full_rebuild.py --scale smoke`)
+        epochs=150,
         retrains=2,
         sweep_designs=12,
         monte_carlo_samples=400,

@@ -113,13 +113,18 @@ def test_a_batch_is_as_accurate_as_its_cases_simulated_one_at_a_time(b747):
 
 
 def test_a_batch_names_what_it_cannot_simulate(b747):
-    """No case, a t_final that is not positive, initial states of the wrong shape and an
-    unknown input are ValueErrors that name them."""
+    """No case, a t_final that is not positive or not one per case, an output step that is not
+    positive, initial states of the wrong shape and an unknown input are ValueErrors that name
+    them."""
     vehicle, point, _ = b747
     with pytest.raises(ValueError, match="inputs holds no case"):
         simulate_batch(vehicle, point, [])
     with pytest.raises(ValueError, match=r"t_final must be finite and > 0 s .*-1\.0"):
         simulate_batch(vehicle, point, [None, None], [5.0, -1.0])
+    with pytest.raises(ValueError, match="t_final holds 3 values for 2 cases"):
+        simulate_batch(vehicle, point, [None, None], [5.0, 4.0, 3.0])
+    with pytest.raises(ValueError, match="dt_output must be finite and > 0 s, got 0.0"):
+        simulate_batch(vehicle, point, [None], 5.0, dt_output=0.0)
     with pytest.raises(ValueError, match=r"initial_states must hold 2 rows of 12 states"):
         simulate_batch(vehicle, point, [None, None], 5.0, initial_states=[point.state])
     with pytest.raises(ValueError, match="unknown inputs \\['flap'\\]"):

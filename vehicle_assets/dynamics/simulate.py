@@ -6,6 +6,7 @@ time giving the increment over the trim setting; `doublet` and `step` make the u
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -100,9 +101,14 @@ def simulate_batch(
     n = len(cases)
     if n == 0:
         raise ValueError("inputs holds no case: give one mapping (or None) per simulation")
-    finals = np.broadcast_to(np.asarray(t_final, float), (n,)).copy()
+    finals = np.asarray(t_final, float).reshape(-1)
+    if finals.size not in (1, n):
+        raise ValueError(f"t_final holds {finals.size} values for {n} cases: give one or {n}")
+    finals = np.broadcast_to(finals, (n,)).copy()
     if not np.all(np.isfinite(finals)) or np.any(finals <= 0.0):
         raise ValueError(f"t_final must be finite and > 0 s for every case, got {finals.tolist()}")
+    if not (math.isfinite(dt_output) and dt_output > 0.0):
+        raise ValueError(f"dt_output must be finite and > 0 s, got {dt_output!r}")
     for case in cases:
         unknown = set(case) - set(INPUT_NAMES)
         if unknown:

@@ -253,6 +253,8 @@ def _joint_expansion(order: int, distribution):
 
 _ORTHONORMAL: dict[tuple[str, int], Any] = {}
 """chaospy's orthonormal polynomials by (marginal's repr, order), kept for the process."""
+_ORTHONORMAL_MAX = 1024
+"""The most entries kept (a rebuild's studies meet a few dozen)."""
 _ORTHONORMAL_CACHED = ("Normal", "Uniform", "TruncNormal")
 """The marginals `distributions.joint` builds, whose repr names every parameter at full
 precision (Python's float repr): only these are cached by their repr."""
@@ -274,14 +276,14 @@ def univariate_polynomials(distribution, order: int) -> list:
     )
     out = []
     for marginal in marginals:
-        cacheable = type(marginal).__name__ in _ORTHONORMAL_CACHED
+        if type(marginal).__name__ not in _ORTHONORMAL_CACHED:
+            out.append(chaospy.generate_expansion(order, marginal, normed=True))
+            continue
         key = (repr(marginal), order)
-        if not cacheable or key not in _ORTHONORMAL:
-            polynomials = chaospy.generate_expansion(order, marginal, normed=True)
-            if not cacheable:
-                out.append(polynomials)
-                continue
-            _ORTHONORMAL[key] = polynomials
+        if key not in _ORTHONORMAL:
+            if len(_ORTHONORMAL) >= _ORTHONORMAL_MAX:  # a long-lived process starts afresh
+                _ORTHONORMAL.clear()
+            _ORTHONORMAL[key] = chaospy.generate_expansion(order, marginal, normed=True)
         out.append(_ORTHONORMAL[key].copy())
     return out
 

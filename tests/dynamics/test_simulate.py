@@ -113,10 +113,13 @@ def test_a_batch_is_as_accurate_as_its_cases_simulated_one_at_a_time(b747):
 
 
 def test_a_batch_names_what_it_cannot_simulate(b747):
-    """No case, a t_final that is not positive or not one per case, an output step that is not
+    """One mapping where a list of them is due (a TypeError), no case, a t_final that is not
+    positive or not one per case, an output step that is not
     positive, initial states of the wrong shape and an unknown input are ValueErrors that name
     them."""
     vehicle, point, _ = b747
+    with pytest.raises(TypeError, match=r"one mapping \(or None\) per case, got one mapping"):
+        simulate_batch(vehicle, point, {"elevator": step(0.1)})
     with pytest.raises(ValueError, match="inputs holds no case"):
         simulate_batch(vehicle, point, [])
     with pytest.raises(ValueError, match=r"t_final must be finite and > 0 s .*-1\.0"):

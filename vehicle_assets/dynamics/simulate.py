@@ -97,6 +97,11 @@ def simulate_batch(
     tolerances in the root-mean-square over all cases, not on its own, so a batch's histories
     differ from those simulated one at a time by the order of the tolerances.
     """
+    if isinstance(inputs, Mapping):
+        raise TypeError(
+            f"inputs must hold one mapping (or None) per case, got one mapping {dict(inputs)!r}: "
+            "pass [inputs] for a single case"
+        )
     cases = [dict(case or {}) for case in inputs]
     n = len(cases)
     if n == 0:

@@ -113,10 +113,9 @@ def test_a_batch_is_as_accurate_as_its_cases_simulated_one_at_a_time(b747):
 
 
 def test_a_batch_names_what_it_cannot_simulate(b747):
-    """One mapping where a list of them is due (a TypeError), no case, a t_final that is not
-    positive or not one per case, an output step that is not
-    positive, initial states of the wrong shape and an unknown input are ValueErrors that name
-    them."""
+    """One mapping where a list of them is due is a TypeError; no case, a t_final that is not
+    positive or not one per case, an output step that is not positive, initial states of the
+    wrong shape and an unknown input are ValueErrors; each message names what it refuses."""
     vehicle, point, _ = b747
     with pytest.raises(TypeError, match=r"one mapping \(or None\) per case, got one mapping"):
         simulate_batch(vehicle, point, {"elevator": step(0.1)})

@@ -90,7 +90,7 @@ def test_a_batch_is_as_accurate_as_its_cases_simulated_one_at_a_time(b747):
     """Two doublets integrated as one system (elevator to 3 s, aileron to 2 s): each
     history ends at its own t_final on the output grid, and differs from a tightly integrated
     single simulation (rtol = atol = 1e-11) by no more than that case simulated alone at the
-    default tolerances does, within a factor of 10 and 1e-6 of the state's peak."""
+    default tolerances does, within a factor of 2 and 1e-9 of the state's peak."""
     vehicle, point, _ = b747
     amplitude = math.radians(2.0)
     finals = {"elevator": 3.0, "aileron": 2.0}
@@ -105,7 +105,7 @@ def test_a_batch_is_as_accurate_as_its_cases_simulated_one_at_a_time(b747):
         peak = tight[states].abs().max()
         error_batched = (batched[states] - tight[states]).abs().max()
         error_alone = (alone[states] - tight[states]).abs().max()
-        assert (error_batched <= 10 * error_alone + 1e-6 * peak).all(), name
+        assert (error_batched <= 2 * error_alone + 1e-9 * peak).all(), name
         for j, control in enumerate(INPUT_NAMES):  # its own doublet only, about the trim
             offset = batched[control].to_numpy() - point.controls[j]
             expected = amplitude if control == name else 0.0

@@ -172,9 +172,9 @@ def simulate_batch(
     x = x0.copy()
     for t0, t1 in zip(breaks[:-1], breaks[1:], strict=True):
         active = np.flatnonzero(finals > t0)
-        last = {case: t1 >= finals[case] for case in active}
+        # every t_final is a break: a case's last segment ends at it, and keeps it
         kept = {
-            case: times[(times >= t0) & ((times <= finals[case]) if last[case] else (times < t1))]
+            case: times[(times >= t0) & ((times <= t1) if t1 == finals[case] else (times < t1))]
             for case in active
         }
         grid = np.unique(np.concatenate([*kept.values(), [t1]]))

@@ -255,9 +255,6 @@ _ORTHONORMAL: dict[tuple[str, int], Any] = {}
 """chaospy's orthonormal polynomials by (marginal's repr, order), kept for the process."""
 _ORTHONORMAL_MAX = 1024
 """The most entries kept (a rebuild's studies meet a few dozen)."""
-_ORTHONORMAL_CACHED = ("Normal", "Uniform", "TruncNormal")
-"""The marginals `distributions.joint` builds, whose repr names every parameter at full
-precision (Python's float repr): only these are cached by their repr."""
 
 
 def univariate_polynomials(distribution, order: int) -> list:
@@ -274,9 +271,12 @@ def univariate_polynomials(distribution, order: int) -> list:
         if len(distribution) == 1
         else [distribution[i] for i in range(len(distribution))]
     )
+    # the marginals `distributions.joint` builds, whose repr names every parameter at full
+    # precision (Python's float repr): only these are cached by their repr
+    cached = (chaospy.Normal, chaospy.Uniform, chaospy.TruncNormal)
     out = []
     for marginal in marginals:
-        if type(marginal).__name__ not in _ORTHONORMAL_CACHED:
+        if not isinstance(marginal, cached):
             out.append(chaospy.generate_expansion(order, marginal, normed=True))
             continue
         key = (repr(marginal), order)

@@ -70,9 +70,22 @@ def test_every_materialisation_of_the_smoke_rebuild_names_its_scale_and_code_ver
 ):
     import inspect
 
-    from vehicle_assets.definitions import defs
+    from vehicle_assets.definitions import TRAINING_PROFILE_NAME, defs
+    from vehicle_assets.orchestration.aircraft import (
+        combined_code_version,
+        config_from,
+        with_config_version,
+    )
 
     graph = defs.resolve_asset_graph()
+    # the code versions of a smoke-scale code location (the definitions imported here carry the
+    # scale of the environment their first import saw)
+    smoke_assets = with_code_versions(list(defs.assets), "smoke", TRAINING_PROFILE_NAME)
+    versions = {
+        key: version
+        for assets in with_config_version(smoke_assets, config_from())
+        for key, version in assets.code_versions_by_key.items()
+    }
     materialisations = [
         e.event_specific_data.materialization
         for e in smoke_rebuild.all_events
@@ -82,9 +95,7 @@ def test_every_materialisation_of_the_smoke_rebuild_names_its_scale_and_code_ver
     for materialisation in materialisations:
         assert materialisation.metadata[provenance.SCALE_METADATA_KEY].value == "smoke"
         recorded = materialisation.tags["dagster/code_version"]
-        assert recorded == graph.get(materialisation.asset_key).code_version
-    from vehicle_assets.definitions import TRAINING_PROFILE_NAME
-    from vehicle_assets.orchestration.aircraft import combined_code_version, config_from
+        assert recorded == versions[materialisation.asset_key]
 
     (design_cases,) = [m for m in materialisations if m.asset_key.path == ["sizing_cases"]]
     code = code_version(inspect.getsource(design), "smoke", TRAINING_PROFILE_NAME)

@@ -1,6 +1,7 @@
 """The whole graph at smoke scale: every case kept, every training in MLflow, champions loadable.
 
-One in-process `full_rebuild` per session (conftest.smoke_rebuild) feeds all of these tests.
+One `full_rebuild` per session, executed in process by a subprocess (tests/conftest.py:
+smoke_rebuild), feeds all of these tests.
 """
 
 import json

@@ -1,0 +1,152 @@
+"""One smoke-scale rebuild per test session, in its own state folder, shared by the tests.
+
+The rebuild (about 200 s on the 2-core development machine) runs in a subprocess that starts
+with the session's first test (`smoke_rebuild_process`), and the test modules that read its state
+run last (`pytest_collection_modifyitems`), so that the other tests run on the second core
+meanwhile. `smoke_rebuild` waits for it and reads its run back from the subprocess's Dagster
+instance, as the `ExecuteInProcessResult` that an in-process execution would have returned.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from tests.orchestration.smoke_state import REPOSITORY
+
+STATE_FIXTURES = frozenset({"smoke_home", "rebuild_temp_dir", "smoke_rebuild"})
+"""The fixtures through which a test reads the session's smoke state."""
+
+
+def _reads_the_state(item: pytest.Item) -> bool:
+    return bool(STATE_FIXTURES & set(getattr(item, "fixturenames", ())))
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the modules that read the session's smoke state after all the others, each module
+    whole and in its own order (the others keep theirs)."""
+    modules = {getattr(item, "module", None) for item in items if _reads_the_state(item)}
+    first = [item for item in items if getattr(item, "module", None) not in modules]
+    items[:] = first + [item for item in items if getattr(item, "module", None) in modules]
+
+
+class SessionRebuild:
+    """The session's smoke-scale rebuild in its subprocess (tests/orchestration/session_rebuild):
+    its state folder `home`, its Dagster instance folder and its log."""
+
+    def __init__(self, home: Path, folder: Path) -> None:
+        self.home = home
+        self.instance_folder = folder / "dagster"
+        self.run_id_file = folder / "run_id"
+        self.log = folder / "rebuild.log"
+        (home / "tmp").mkdir(parents=True, exist_ok=True)
+        env = {
+            **os.environ,
+            "VEHICLE_ASSETS_HOME": str(home),
+            "VEHICLE_ASSETS_SCALE": "smoke",
+            # the rebuild's temporary folders go where rebuild_temp_dir finds what they leave
+            "TMPDIR": str(home / "tmp"),
+            "PYTHONPATH": os.pathsep.join(
+                filter(None, [str(REPOSITORY), os.environ.get("PYTHONPATH")])
+            ),
+        }
+        command = [sys.executable, "-m", "tests.orchestration.session_rebuild"]
+        command += [str(self.instance_folder), str(self.run_id_file)]
+        with self.log.open("wb") as log:
+            self.process = subprocess.Popen(
+                command,
+                cwd=REPOSITORY,
+                env=env,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+
+    def wait(self) -> str:
+        """The rebuild's run id, once its subprocess has ended; the test fails with the log's
+        tail where it ended without a run."""
+        code = self.process.wait()
+        if code != 0 or not self.run_id_file.exists():
+            tail = self.log.read_text(errors="replace")[-4000:]
+            pytest.fail(f"the session's smoke rebuild exited {code} without a run:\n{tail}")
+        return self.run_id_file.read_text().strip()
+
+    def result(self):
+        """The rebuild's run, once it has ended, as an `ExecuteInProcessResult`."""
+        from dagster import DagsterInstance
+        from dagster._core.execution.execute_in_process_result import ExecuteInProcessResult
+        from dagster._core.instance.ref import InstanceRef
+
+        from vehicle_assets.definitions import defs
+
+        run_id = self.wait()
+        ref = InstanceRef.from_dir(str(self.instance_folder))
+        with DagsterInstance.from_ref(ref) as instance:
+            run = instance.get_run_by_id(run_id)
+            events = [e.dagster_event for e in instance.all_logs(run_id) if e.is_dagster_event]
+        return ExecuteInProcessResult(events, run, None, defs.resolve_job_def("full_rebuild"))
+
+    def stop(self) -> None:
+        """Kill the subprocess's process group where it still runs (a session cut short)."""
+        if self.process.poll() is None:
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait()
+
+
+@pytest.fixture(scope="session")
+def smoke_home_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The session's smoke state folder (`smoke_home` points the environment at it)."""
+    return tmp_path_factory.mktemp("vehicle_assets_home")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def smoke_rebuild_process(
+    request: pytest.FixtureRequest,
+    smoke_home_folder: Path,
+    tmp_path_factory: pytest.TempPathFactory,
+) -> Iterator[SessionRebuild | None]:
+    """The session's rebuild, started with its first test where any test reads its state."""
+    if not any(_reads_the_state(item) for item in request.session.items):
+        yield None
+        return
+    rebuild = SessionRebuild(smoke_home_folder, tmp_path_factory.mktemp("session_rebuild"))
+    yield rebuild
+    rebuild.stop()
+
+
+@pytest.fixture(scope="session")
+def smoke_home(smoke_home_folder: Path, smoke_rebuild_process: SessionRebuild) -> Iterator[Path]:
+    """The session's smoke state folder once its rebuild has ended, with the environment
+    pointing at it (VEHICLE_ASSETS_HOME, VEHICLE_ASSETS_SCALE) until the session ends."""
+    smoke_rebuild_process.wait()
+    home = smoke_home_folder
+    previous = {k: os.environ.get(k) for k in ("VEHICLE_ASSETS_HOME", "VEHICLE_ASSETS_SCALE")}
+    os.environ["VEHICLE_ASSETS_HOME"] = str(home)
+    os.environ["VEHICLE_ASSETS_SCALE"] = "smoke"
+    yield home
+    for key, value in previous.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+
+
+@pytest.fixture(scope="session")
+def rebuild_temp_dir(smoke_home: Path) -> Path:
+    """The temporary folder of the rebuild (its subprocess's TMPDIR)."""
+    folder = smoke_home / "tmp"
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
+@pytest.fixture(scope="session")
+def smoke_rebuild(smoke_home: Path, rebuild_temp_dir: Path, smoke_rebuild_process: SessionRebuild):
+    """The `full_rebuild` job's run at the smoke scale (an `ExecuteInProcessResult`), once the
+    session's subprocess has executed it in process."""
+    return smoke_rebuild_process.result()

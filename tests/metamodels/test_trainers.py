@@ -322,3 +322,44 @@ def test_torch_threads_limits_numpy_blas_and_restores_it():
         assert set(counts().values()) == {1}
         assert torch.get_num_threads() == 1
     assert counts() == before
+
+
+@pytest.mark.parametrize("blas", [True, False, None])
+def test_the_blas_option_routes_float32_trainlm_and_both_paths_fit(monkeypatch, blas):
+    """levenberg_marquardt's `blas` sends a float32 trainlm's Gram and solve through numpy's BLAS
+    and scipy's LAPACK (True) or torch's (False, and None: float32 is not in BLAS_DTYPES), every
+    epoch. The same algorithm, rounded otherwise: with trainlm's small mu the step follows the
+    rounding of the Gram (the weights part by 0.06 after two epochs), so each path is another
+    draw of one training, and both fit the smooth target to a training MSE below 1e-4 (scaled
+    units; 0.2 after two epochs) in 10."""
+    from vehicle_assets.metamodels import trainers
+
+    calls = {"_blas_gram": 0, "_torch_gram": 0, "_lapack_solve": 0, "_torch_solve": 0}
+
+    def counted(name: str):
+        backend = getattr(trainers, name)
+
+        def call(*args):
+            calls[name] += 1
+            return backend(*args)
+
+        return call
+
+    for name in calls:
+        monkeypatch.setattr(trainers, name, counted(name))
+    X, y = _data()
+    sx, sy = MapMinMax.fit(X), MapMinMax.fit(y)
+
+    def trained(**options):
+        net = BatchedNetwork([9, 6], 4, sx, sy, torch.float32)
+        net.initialize([10, 11])
+        result = train_batch(net, X, y, algorithm="lm", epochs=10, num_threads=1, **options)
+        return result.history[:, -1]
+
+    loss = trained(**({} if blas is None else {"blas": blas}))
+    through_blas = blas is True
+    assert calls["_blas_gram"] == (10 if through_blas else 0)
+    assert calls["_torch_gram"] == (0 if through_blas else 10)
+    assert (calls["_lapack_solve"] > 0) == through_blas
+    assert (calls["_torch_solve"] > 0) == (not through_blas)
+    assert float(loss.max()) < 1e-4

@@ -215,3 +215,15 @@ def test_only_the_dynamic_profiles_cdi_is_fitted_to_its_fourth_root():
         TrainingPolicy(structured_outputs=("Cm",), output_transforms={"Cm": "sqrt"})
     with pytest.raises(ValueError, match=r"output_transforms \['CDi'\]: a structured or slope"):
         TrainingPolicy(slope_weight_by_output={"CDi": 0.1}, output_transforms={"CDi": "log"})
+
+
+def test_only_the_dynamic_profiles_lateral_terms_train_through_numpy_s_blas():
+    """The dynamic profile's CY, Cl and Cn terms get trainlm's `blas` option (their float32
+    Gram and solve through numpy's BLAS and scipy's LAPACK); no other output of either profile
+    does; an output whose trainer is not trainlm or trainbr is refused by name."""
+    for output in OUTPUT_SOURCES:
+        assert PAPER_TRAINING_POLICY.trainer_options(output) == {}
+        expected = {"blas": True} if output in ("CY", "Cl", "Cn") else {}
+        assert DYNAMIC_TRAINING_POLICY.trainer_options(output) == expected
+    with pytest.raises(ValueError, match=r"blas_outputs \['CY'\] are not trained by trainlm"):
+        TrainingPolicy(blas_outputs=("CY",))  # the paper's CY: SCG

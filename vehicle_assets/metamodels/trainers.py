@@ -322,14 +322,24 @@ base term chose Nh 33 for 34) and its cruise phugoid frequency error p90 went fr
 torch's path gave 5.2, 9.0 and 5.2 %, numpy's 8.9, 6.1 and 6.3 %: the draws' spread spans the
 goal either way, and this keeps the shipped draw. With float64 alone through numpy the rebuild's
 float64-trained networks came out the same to six digits (CDi's validation MAE and R) and every
-figure of its dynamic-model validation the same."""
+figure of its dynamic-model validation the same. A training policy may route an output's float32
+products through numpy too (levenberg_marquardt's `blas`, TrainingPolicy.blas_outputs): the
+dynamic profile's lateral terms, whose dynamics goals have wide margins."""
 
 
-def _cholesky_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+def _uses_blas(dtype: torch.dtype, blas: bool | None) -> bool:
+    """Whether trainlm's Gram and solve go through numpy's BLAS and scipy's LAPACK: `blas` where
+    given, else whether `dtype` is one of BLAS_DTYPES."""
+    return dtype in BLAS_DTYPES if blas is None else bool(blas)
+
+
+def _cholesky_solve(
+    A: torch.Tensor, b: torch.Tensor, blas: bool | None = None
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Solve A x = b for a batch of symmetric positive definite A; second value flags success.
-    In BLAS_DTYPES by `_lapack_solve` (on this project's host, P 457, one thread, 1.7 ms a system
-    against 2.9 ms), else by `_torch_solve`."""
-    return (_lapack_solve if A.dtype in BLAS_DTYPES else _torch_solve)(A, b)
+    Through LAPACK (`_uses_blas`) by `_lapack_solve` (on this project's host, P 457, one thread,
+    1.7 ms a system against 2.9 ms), else by `_torch_solve`."""
+    return (_lapack_solve if _uses_blas(A.dtype, blas) else _torch_solve)(A, b)
 
 
 def _torch_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -360,11 +370,11 @@ def _lapack_solve(A: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch
     return torch.from_numpy(x), torch.from_numpy(ok)
 
 
-def _gram(J: torch.Tensor) -> torch.Tensor:
-    """J'J (B, P, P) of a batch of Jacobians (B, n, P): in BLAS_DTYPES by `_blas_gram` (exactly
-    symmetric) (on this project's host, n 3000, P 457, one thread, 22 ms against 45 ms for
-    `_torch_gram`; float32: 12-13 against 23 ms), else by `_torch_gram`."""
-    return (_blas_gram if J.dtype in BLAS_DTYPES else _torch_gram)(J)
+def _gram(J: torch.Tensor, blas: bool | None = None) -> torch.Tensor:
+    """J'J (B, P, P) of a batch of Jacobians (B, n, P): through BLAS (`_uses_blas`) by
+    `_blas_gram` (exactly symmetric) (on this project's host, n 3000, P 457, one thread, 22 ms
+    against 45 ms for `_torch_gram`; float32: 12-13 against 23 ms), else by `_torch_gram`."""
+    return (_blas_gram if _uses_blas(J.dtype, blas) else _torch_gram)(J)
 
 
 def _blas_gram(J: torch.Tensor) -> torch.Tensor:
@@ -407,6 +417,7 @@ def levenberg_marquardt(
     goal: float = 0.0,
     validation: Callable[[torch.Tensor], torch.Tensor] | None = None,
     max_fail: int | None = None,
+    blas: bool | None = None,
 ) -> TrainResult:
     """Levenberg-Marquardt as MATLAB trainlm, or with Bayesian regularisation as trainbr.
 
@@ -417,6 +428,8 @@ def levenberg_marquardt(
     tr((beta J'J + alpha I)^-1), alpha = gamma / (2 Ew), beta = (n - gamma) / (2 Ed)), by a
     batched Cholesky solve; padded unknowns (mask 0) get an
     identity block and stay zero. extra holds mu (and for BR gamma, alpha, beta) per epoch.
+    blas: the Gram and the solve through numpy's BLAS and scipy's LAPACK (True) or torch's
+    (False); None: by the dtype (BLAS_DTYPES). The same algorithm either way, rounded otherwise.
     """
     start = time.perf_counter()
     x = x0.clone()
@@ -447,7 +460,7 @@ def levenberg_marquardt(
         if not rec.active.any():
             break
         e, J = errors_jacobian(x)
-        jj = _gram(J)
+        jj = _gram(J, blas)
         je = torch.bmm(J.transpose(1, 2), e[:, :, None])[:, :, 0]
         grad_norm = je.norm(dim=1)
         rec.stop(grad_norm < min_grad, epoch, "Minimum gradient reached.")
@@ -465,7 +478,7 @@ def levenberg_marquardt(
             idx = torch.nonzero(pending).flatten()
             A = base[idx]
             A.diagonal(dim1=1, dim2=2).add_((mu_t[idx] + shift[idx])[:, None] * mask[idx])
-            dx, chol_ok = _cholesky_solve(A, rhs[idx])
+            dx, chol_ok = _cholesky_solve(A, rhs[idx], blas)
             x2 = x[idx] - dx
             e2 = errors(x2, idx)
             sse2 = _dot(e2, e2)

@@ -98,7 +98,10 @@ class TrainingPolicy:
     (design_space.CLEAN_CRUISE_REGIONS: the cruise region at flap 0);
     output_transforms: value outputs (not structured, not slope-weighted) whose networks are
     fitted to a transformation of their target (metamodels.output_transforms, e.g. "sqrt"), their
-    Nh search and best retrain chosen on it, and read back through its inverse.
+    Nh search and best retrain chosen on it, and read back through its inverse;
+    blas_outputs: outputs trained by trainlm or trainbr whose Gram and solve go through numpy's
+    BLAS and scipy's LAPACK in every precision (trainers.levenberg_marquardt's `blas`; the others:
+    in float64 only, trainers.BLAS_DTYPES).
     """
 
     name: str = "paper"
@@ -126,6 +129,7 @@ class TrainingPolicy:
     clean_cruise_share: Mapping[str, float] = field(default_factory=dict)
     clean_cruise_outputs: tuple[str, ...] = ()
     output_transforms: Mapping[str, str] = field(default_factory=dict)
+    blas_outputs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         weights = self.structured_base_slope_weight
@@ -191,6 +195,12 @@ class TrainingPolicy:
                     f"output_transforms: {output}'s {transform!r} is not one of "
                     f"{list(OUTPUT_TRANSFORMS)}"
                 )
+        not_lm = sorted(o for o in self.blas_outputs if self.algorithm(o) not in ("lm", "br"))
+        if not_lm:
+            raise ValueError(
+                f"blas_outputs {not_lm} are not trained by trainlm or trainbr: their trainers "
+                "have no Gram or solve to route"
+            )
         both = sorted(
             set(self.output_transforms) & {*self.structured_outputs, *self.slope_weight_by_output}
         )
@@ -199,6 +209,11 @@ class TrainingPolicy:
                 f"output_transforms {both}: a structured or slope-weighted output cannot have "
                 f"an output transform (its terms and slopes are of the untransformed output)"
             )
+
+    def trainer_options(self, output: str) -> dict[str, bool]:
+        """The options `output`'s trainer gets beyond its algorithm and epochs: `blas` for the
+        blas_outputs."""
+        return {"blas": True} if output in self.blas_outputs else {}
 
     def retrain_precision(self, output: str) -> str:
         """The floating-point type ("float64" or "float32") `output`'s retrained networks train
@@ -366,6 +381,7 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     clean_cruise_outputs=("CDi",),
     output_transforms={"CDi": "fourth_root"},
     value_mean_outputs=("CDi",),
+    blas_outputs=("CY", "Cl", "Cn"),
 )
 """The default: the lateral coefficients as structured metamodels of their stability and control
 derivatives (the dutch roll, roll and spiral modes depend on those, not on the values), each
@@ -448,7 +464,17 @@ R 0.9998 (Nh 16) against 0.994 for the slope of the value network. The structure
 retrains run in float32, as their search does: on the paper-scale dCY_dbeta and dCn_dbeta terms (Nh
 22-23, 300 trainlm epochs, one thread) the retrain took 21 s against 40 s in float64, and the best
 of the three reached a validation MAE of 5.20e-5 and 1.90e-5 against 5.41e-5 and 1.95e-5
-(benchmarks/retrain_precision.py; the weights are stored in float64 either way)."""
+(benchmarks/retrain_precision.py; the weights are stored in float64 either way).
+CY's, Cl's and Cn's terms train with their float32 Gram and solve through numpy's BLAS and scipy's
+LAPACK (`blas_outputs`; trainers.levenberg_marquardt's `blas`), 1.32x faster per trainlm epoch
+than torch's at their shape (benchmarks/lm_epoch.py). Another draw of the same training: in a
+paper-scale rebuild (benchmarks/full_rebuild.py) the three steps took 0.92x the time of CL's, Cm's
+and CDi's (unchanged) against 1.08-1.22x in three rebuilds before, every other network came out
+the same, the lateral validation R the same to 1e-5 (CY 0.99988, Cl 0.99996, Cn 0.99981), and no
+dynamics goal missed: cruise dutch-roll frequency error p90 2.0 % (1.5 % before; goal 6 %), its
+damping 0.0043 (0.0045; goal 0.01), roll time constant 0.24 % (0.29 %; goal 5 %), dutch-roll
+Level agreement 0.967 (0.983; goal 0.95). The longitudinal outputs keep torch's float32 path: Cm's
+cruise phugoid goal holds on some draws of its training and not on others (trainers.BLAS_DTYPES)."""
 
 TRAINING_PROFILES: Mapping[str, TrainingPolicy] = MappingProxyType(
     {"paper": PAPER_TRAINING_POLICY, "dynamic": DYNAMIC_TRAINING_POLICY}

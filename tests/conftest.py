@@ -32,16 +32,14 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Run the modules that read the session's smoke state after all the others, each module
     whole and in its own order (the others keep theirs)."""
     modules = {getattr(item, "module", None) for item in items if _reads_the_state(item)}
-    first = [item for item in items if getattr(item, "module", None) not in modules]
-    items[:] = first + [item for item in items if getattr(item, "module", None) in modules]
+    items.sort(key=lambda item: getattr(item, "module", None) in modules)  # stable: False first
 
 
 class SessionRebuild:
-    """The session's smoke-scale rebuild in its subprocess (tests/orchestration/session_rebuild):
-    its state folder `home`, its Dagster instance folder and its log."""
+    """The session's smoke-scale rebuild in its subprocess (tests/orchestration/session_rebuild),
+    into the state folder `home`, with its Dagster instance, run id and log in `folder`."""
 
     def __init__(self, home: Path, folder: Path) -> None:
-        self.home = home
         self.instance_folder = folder / "dagster"
         self.run_id_file = folder / "run_id"
         self.log = folder / "rebuild.log"

@@ -62,18 +62,18 @@ def train(X: np.ndarray, y: np.ndarray, args: argparse.Namespace, gram: str, sol
     jacobian = torch.empty(len(net), len(ys), net.n_params, dtype=dtype)
     spent = {"gram_s": 0.0, "solve_s": 0.0}
 
-    def timed(function, key):
-        def call(*a):
+    def timed(function, key, arrays):
+        def call(*a):  # the trainer also passes its `blas` choice, which the backend pins here
             start = time.perf_counter()
-            value = function(*a)
+            value = function(*a[:arrays])
             spent[key] += time.perf_counter() - start
             return value
 
         return call
 
     saved = trainers._gram, trainers._cholesky_solve
-    trainers._gram = timed(GRAMS[gram], "gram_s")
-    trainers._cholesky_solve = timed(SOLVES[solve], "solve_s")
+    trainers._gram = timed(GRAMS[gram], "gram_s", 1)
+    trainers._cholesky_solve = timed(SOLVES[solve], "solve_s", 2)
     try:
         with trainers.torch_threads(1):
             start = time.perf_counter()

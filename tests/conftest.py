@@ -2,17 +2,27 @@
 
 The rebuild (about 200 s on the 2-core development machine) runs in a subprocess that starts
 with the session's first test (`smoke_rebuild_process`), and the test modules that read its state
-run last (`pytest_collection_modifyitems`), so that the other tests run on the second core
-meanwhile. `smoke_rebuild` waits for it and reads its run back from the subprocess's Dagster
-instance, as the `ExecuteInProcessResult` that an in-process execution would have returned.
+run last (`pytest_collection_modifyitems`), so that the other tests run meanwhile. `smoke_rebuild`
+waits for it and reads its run back from the subprocess's Dagster instance, as the
+`ExecuteInProcessResult` that an in-process execution would have returned.
+
+The suite runs on two pytest-xdist workers (pyproject's addopts: `-n 2 --dist loadgroup`). Each
+module runs whole on one worker (its `xdist_group`), so a module's fixtures are built once; the
+modules that kill, resume or race their own runs on copies of the state (PROCESS_MODULES) share
+one group, so that no two of them run at once and their timings are not judged under each
+other's load. The workers share one state: the first to start the session's first test starts
+the rebuild in a folder beside both workers' own (`_shared_folder`), and the others wait for it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -23,26 +33,56 @@ from tests.orchestration.smoke_state import REPOSITORY
 STATE_FIXTURES = frozenset({"smoke_home", "rebuild_temp_dir", "smoke_rebuild"})
 """The fixtures through which a test reads the session's smoke state."""
 
+PROCESS_MODULES = frozenset({"test_kill_training.py", "test_resume.py", "test_concurrency.py"})
+"""The state modules that kill, resume or race runs of their own and judge when things happened
+(one kill lands while a 2-3 s Nh search runs): one xdist group, so they run one at a time."""
+
+REBUILD_WAIT_S = 3600.0
+"""How long a test waits for the session's rebuild before it fails."""
+
 
 def _reads_the_state(item: pytest.Item) -> bool:
     return bool(STATE_FIXTURES & set(getattr(item, "fixturenames", ())))
 
 
+def _xdist_group(item: pytest.Item) -> str:
+    """The item's xdist group: its module's path, or "processes" for PROCESS_MODULES."""
+    return "processes" if item.path.name in PROCESS_MODULES else item.nodeid.split("::")[0]
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Run the modules that read the session's smoke state after all the others, each module
-    whole and in its own order (the others keep theirs)."""
+    whole and in its own order (the others keep theirs), and give every item its xdist group."""
     modules = {getattr(item, "module", None) for item in items if _reads_the_state(item)}
     items.sort(key=lambda item: getattr(item, "module", None) in modules)  # stable: False first
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(_xdist_group(item)))
+
+
+def _shared_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The folder for the session's state: beside every xdist worker's own temporary folder
+    (their common parent) on a worker, else this session's temporary folder."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
 
 
 class SessionRebuild:
     """The session's smoke-scale rebuild in its subprocess (tests/orchestration/session_rebuild),
-    into the state folder `home`, with its Dagster instance, run id and log in `folder`."""
+    into the state folder `home`, with its Dagster instance, run id, exit code and log in
+    `folder`. The first process to get here (`owner`) starts it, and a thread of that process
+    writes its exit code once it has ended; the others (xdist's other workers) wait for that."""
 
     def __init__(self, home: Path, folder: Path) -> None:
         self.instance_folder = folder / "dagster"
         self.run_id_file = folder / "run_id"
+        self.exit_file = folder / "exit_code"
         self.log = folder / "rebuild.log"
+        self.process: subprocess.Popen | None = None
+        folder.mkdir(parents=True, exist_ok=True)
+        try:
+            os.close(os.open(folder / "owner", os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        except FileExistsError:
+            return  # another worker started it
         (home / "tmp").mkdir(parents=True, exist_ok=True)
         env = {
             **os.environ,
@@ -65,11 +105,23 @@ class SessionRebuild:
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
             )
+        threading.Thread(target=self._record_exit, daemon=True).start()
+
+    def _record_exit(self) -> None:
+        code = self.process.wait()
+        written = self.exit_file.with_name(self.exit_file.name + ".tmp")
+        written.write_text(str(code))
+        written.replace(self.exit_file)
 
     def wait(self) -> str:
         """The rebuild's run id, once its subprocess has ended; the test fails with the log's
-        tail where it ended without a run."""
-        code = self.process.wait()
+        tail where it ended without a run, or where it has not ended in REBUILD_WAIT_S."""
+        deadline = time.monotonic() + REBUILD_WAIT_S
+        while not self.exit_file.exists():
+            if time.monotonic() > deadline:
+                pytest.fail(f"the session's smoke rebuild did not end in {REBUILD_WAIT_S:.0f} s")
+            time.sleep(0.5)
+        code = int(self.exit_file.read_text())
         if code != 0 or not self.run_id_file.exists():
             tail = self.log.read_text(errors="replace")[-4000:]
             pytest.fail(f"the session's smoke rebuild exited {code} without a run:\n{tail}")
@@ -91,7 +143,14 @@ class SessionRebuild:
         return ExecuteInProcessResult(events, run, None, defs.resolve_job_def("full_rebuild"))
 
     def stop(self) -> None:
-        """Kill the subprocess's process group where it still runs (a session cut short)."""
+        """At the owner's end: on an xdist worker, let the rebuild end (another worker may wait
+        for it; REBUILD_WAIT_S at most); then kill its process group where it still runs (a
+        session cut short)."""
+        if self.process is None:
+            return
+        if os.environ.get("PYTEST_XDIST_WORKER"):
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                self.process.wait(timeout=REBUILD_WAIT_S)
         if self.process.poll() is None:
             os.killpg(self.process.pid, signal.SIGKILL)
             self.process.wait()
@@ -100,7 +159,9 @@ class SessionRebuild:
 @pytest.fixture(scope="session")
 def smoke_home_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The session's smoke state folder (`smoke_home` points the environment at it)."""
-    return tmp_path_factory.mktemp("vehicle_assets_home")
+    folder = _shared_folder(tmp_path_factory) / "vehicle_assets_home"
+    folder.mkdir(exist_ok=True)
+    return folder
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -113,7 +174,8 @@ def smoke_rebuild_process(
     if not any(_reads_the_state(item) for item in request.session.items):
         yield None
         return
-    rebuild = SessionRebuild(smoke_home_folder, tmp_path_factory.mktemp("session_rebuild"))
+    folder = _shared_folder(tmp_path_factory) / "session_rebuild"
+    rebuild = SessionRebuild(smoke_home_folder, folder)
     yield rebuild
     rebuild.stop()
 

@@ -37,6 +37,20 @@ PROCESS_MODULES = frozenset({"test_kill_training.py", "test_resume.py", "test_co
 """The state modules that kill, resume or race runs of their own and judge when things happened
 (one kill lands while a 2-3 s Nh search runs): one xdist group, so they run one at a time."""
 
+LONGEST_FIRST = (
+    "processes",
+    "tests/orchestration/test_browser.py",
+    "tests/orchestration/test_notebooks.py",
+    "tests/orchestration/test_relocatable.py",
+)
+"""The groups that read the state and take longest, queued first among those that read it, so
+that the two workers end together: each worker holds its next group while it runs one, and a long
+group queued last is run by one worker while the other has nothing left. Measured in one process
+on the 2-core machine: the process modules 165 s, test_browser 108 s, test_notebooks 62 s,
+test_relocatable 48 s; no other state module over 35 s. (The modules that do not read it run
+while the rebuild does, in their own order: test_dask, 86 s, queued first ran beside the rebuild's
+busiest part and ended later.)"""
+
 REBUILD_WAIT_S = 3600.0
 """How long a test waits for the session's rebuild before it fails."""
 
@@ -51,10 +65,17 @@ def _xdist_group(item: pytest.Item) -> str:
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Run the modules that read the session's smoke state after all the others, each module
-    whole and in its own order (the others keep theirs), and give every item its xdist group."""
+    """Run the modules that read the session's smoke state after all the others, the longest
+    groups first in each part (LONGEST_FIRST), each module whole and in its own order, and give
+    every item its xdist group."""
     modules = {getattr(item, "module", None) for item in items if _reads_the_state(item)}
-    items.sort(key=lambda item: getattr(item, "module", None) in modules)  # stable: False first
+
+    def rank(item: pytest.Item) -> tuple[bool, int]:
+        group = _xdist_group(item)
+        first = LONGEST_FIRST.index(group) if group in LONGEST_FIRST else len(LONGEST_FIRST)
+        return getattr(item, "module", None) in modules, first
+
+    items.sort(key=rank)  # stable: each module keeps its order
     for item in items:
         item.add_marker(pytest.mark.xdist_group(_xdist_group(item)))
 
@@ -114,15 +135,16 @@ class SessionRebuild:
         written.replace(self.exit_file)
 
     def wait(self) -> str:
-        """The rebuild's run id, once its subprocess has ended; the test fails with the log's
-        tail where it ended without a run, or where it has not ended in REBUILD_WAIT_S."""
+        """The rebuild's run id, once its run has ended (the subprocess writes the id last); the
+        test fails with the log's tail where the subprocess ended without a run, or where neither
+        came in REBUILD_WAIT_S."""
         deadline = time.monotonic() + REBUILD_WAIT_S
-        while not self.exit_file.exists():
+        while not (self.run_id_file.exists() or self.exit_file.exists()):
             if time.monotonic() > deadline:
                 pytest.fail(f"the session's smoke rebuild did not end in {REBUILD_WAIT_S:.0f} s")
             time.sleep(0.5)
-        code = int(self.exit_file.read_text())
-        if code != 0 or not self.run_id_file.exists():
+        if not self.run_id_file.exists():
+            code = self.exit_file.read_text()
             tail = self.log.read_text(errors="replace")[-4000:]
             pytest.fail(f"the session's smoke rebuild exited {code} without a run:\n{tail}")
         return self.run_id_file.read_text().strip()
@@ -143,17 +165,25 @@ class SessionRebuild:
         return ExecuteInProcessResult(events, run, None, defs.resolve_job_def("full_rebuild"))
 
     def stop(self) -> None:
-        """At the owner's end: on an xdist worker, let the rebuild end (another worker may wait
-        for it; REBUILD_WAIT_S at most); then kill its process group where it still runs (a
-        session cut short)."""
+        """At the owner's end: on an xdist worker, let the rebuild end unless the session was
+        interrupted (another worker may wait for it; REBUILD_WAIT_S at most); then kill its
+        process group where it still runs (a session cut short)."""
         if self.process is None:
             return
-        if os.environ.get("PYTEST_XDIST_WORKER"):
+        if os.environ.get("PYTEST_XDIST_WORKER") and not _INTERRUPTED.is_set():
             with contextlib.suppress(subprocess.TimeoutExpired):
                 self.process.wait(timeout=REBUILD_WAIT_S)
         if self.process.poll() is None:
             os.killpg(self.process.pid, signal.SIGKILL)
             self.process.wait()
+
+
+_INTERRUPTED = threading.Event()
+"""Set by a keyboard interrupt: the rebuild's owner then kills it rather than letting it end."""
+
+
+def pytest_keyboard_interrupt() -> None:
+    _INTERRUPTED.set()
 
 
 @pytest.fixture(scope="session")

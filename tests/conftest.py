@@ -91,7 +91,8 @@ class SessionRebuild:
     """The session's smoke-scale rebuild in its subprocess (tests/orchestration/session_rebuild),
     into the state folder `home`, with its Dagster instance, run id, exit code and log in
     `folder`. The first process to get here (`owner`) starts it, and a thread of that process
-    writes its exit code once it has ended; the others (xdist's other workers) wait for that."""
+    writes its exit code once it has ended; every process waits for the run id that the rebuild
+    writes once its run has ended, or for that exit code where it ended without one."""
 
     def __init__(self, home: Path, folder: Path) -> None:
         self.instance_folder = folder / "dagster"

@@ -33,7 +33,10 @@ from tests.orchestration.smoke_state import REPOSITORY
 STATE_FIXTURES = frozenset({"smoke_home", "rebuild_temp_dir", "smoke_rebuild"})
 """The fixtures through which a test reads the session's smoke state."""
 
-PROCESS_MODULES = frozenset({"test_kill_training.py", "test_resume.py", "test_concurrency.py"})
+PROCESS_MODULES = frozenset(
+    f"tests/orchestration/{name}.py"
+    for name in ("test_kill_training", "test_resume", "test_concurrency")
+)
 """The state modules that kill, resume or race runs of their own and judge when things happened
 (one kill lands while a 2-3 s Nh search runs): one xdist group, so they run one at a time."""
 
@@ -61,7 +64,8 @@ def _reads_the_state(item: pytest.Item) -> bool:
 
 def _xdist_group(item: pytest.Item) -> str:
     """The item's xdist group: its module's path, or "processes" for PROCESS_MODULES."""
-    return "processes" if item.path.name in PROCESS_MODULES else item.nodeid.split("::")[0]
+    module = item.nodeid.split("::")[0]
+    return "processes" if module in PROCESS_MODULES else module
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

@@ -112,6 +112,71 @@ def test_search_results_do_not_depend_on_block():
     )
 
 
+def _weights(network):
+    return np.concatenate([np.ravel(network.W1), network.b1, np.ravel(network.W2), [network.b2]])
+
+
+@pytest.mark.parametrize("block", [1, 2])
+def test_reused_search_networks_are_the_first_retrains_and_the_rest_are_unchanged(block):
+    """With reuse_search, where the search trains as a retrain would (one precision), the search's
+    networks at the optimum Nh are the ensemble's first members, weight for weight, and the other
+    members are the networks a search without reuse retrains at the same indices (their seeds
+    depend on the index only; float64, where a batch of one and a batch of three agree to
+    rounding); the records say which were reused, at no retrain time."""
+    x, y, xv, yv = _data(2)
+    kw = dict(
+        nh_start=2,
+        nh_step=2,
+        nh_max=4,
+        repeats=2,
+        epochs=30,
+        retrains=3,
+        seed=5,
+        block=block,
+        algorithm="lm",
+        dtype=torch.float64,
+        retrain_dtype=torch.float64,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TrainingDataWarning)
+        plain = nh_search(x, y, xv, yv, **kw)
+        reused = nh_search(x, y, xv, yv, reuse_search=True, **kw)
+    h = reused.optimum_hidden
+    assert h == plain.optimum_hidden and h in (2, 4)
+    searched = reused.records[(reused.records["phase"] == "search") & (reused.records.hidden == h)]
+    retrained = reused.records[reused.records["phase"] == "retrain"]
+    assert retrained["reused"].tolist() == [True, True, False]
+    assert retrained["wall_time_s"].iloc[:2].tolist() == [0.0, 0.0]
+    np.testing.assert_array_equal(retrained["val_mae"].iloc[:2], searched["val_mae"])
+    assert len(reused.ensemble) == 3
+    for member in reused.ensemble[:2]:
+        assert member.info["reused_from_search"] is True
+    np.testing.assert_allclose(
+        _weights(reused.ensemble[2]), _weights(plain.ensemble[2]), rtol=1e-9, atol=1e-9
+    )
+    assert not np.array_equal(_weights(reused.ensemble[0]), _weights(plain.ensemble[0]))
+    np.testing.assert_array_equal(
+        reused.histories[("retrain", h, 1)], reused.histories[("search", h, 1)]
+    )
+    assert reused.options["reuse_search"] is True
+    val = [n.info["validation"]["mae"] for n in reused.ensemble]
+    assert reused.best is reused.ensemble[int(np.argmin(val))]
+
+
+def test_reuse_changes_nothing_where_the_search_trains_otherwise():
+    """Retrains in another precision than the search's: reuse_search trains every retrain, and
+    the result is the search without it."""
+    x, y, xv, yv = _data(3)
+    kw = dict(nh_start=2, nh_step=2, nh_max=4, repeats=1, epochs=20, retrains=2, seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TrainingDataWarning)
+        plain = nh_search(x, y, xv, yv, **kw)
+        reused = nh_search(x, y, xv, yv, reuse_search=True, **kw)
+    assert not reused.records["reused"].any()
+    for a, b in zip(plain.ensemble, reused.ensemble, strict=True):
+        np.testing.assert_array_equal(_weights(a), _weights(b))
+
+
 def test_search_rejects_bad_validation_and_too_small_training_set():
     """Bad input is named: NaN validation rows, and a training set smaller than the weights of
     the smallest network."""

@@ -5,6 +5,8 @@ Nh grows from `nh_start` by `nh_step`; each Nh is trained `repeats` (Na) times t
 decreasing, a quadratic through the last three points gives the optimum Nh (rounded, clipped to the
 searched range), and the optimum is retrained `retrains` times, the best by validation MAE kept and
 all of them kept as an ensemble (Scharl & Mavris 2001, "Selecting network architecture").
+With `reuse_search` the search's networks at the optimum count among the retrains where they
+trained as a retrain would (a saving of the dynamic training profile; the paper retrains all).
 
 Batching: each tensor run trains `block` consecutive Nh values times their Na repeats together
 (default block=1: the Na repeats of one Nh per run, no padding); the retrains are one run. Every
@@ -69,9 +71,10 @@ class NhSearchResult:
     time, d = weights and biases, `before_stop` False for Nh trained in the same block after the
     stop); records: one row per trained network (phase "search" or "retrain", hidden, repeat,
     seed keys, val_mae, val_r, train_mae, train_r, wall_time_s of its tensor run, batch_size,
-    epochs_run, stop_reason); histories: per-epoch training MSE (scaled units) keyed by
-    (phase, hidden, repeat), the same keys as the records; quadratic: the fit of the last three
-    points (coefficients, points, vertex, how the optimum was chosen).
+    epochs_run, stop_reason, `reused`: a search network kept as a retrain, recorded in both
+    phases, its retrain row at wall time 0); histories: per-epoch training MSE (scaled units)
+    keyed by (phase, hidden, repeat), the same keys as the records; quadratic: the fit of the last
+    three points (coefficients, points, vertex, how the optimum was chosen).
     """
 
     best: Network
@@ -178,6 +181,7 @@ def nh_search(
     slopes: SlopeTargets | None = None,
     slopes_val: np.ndarray | None = None,
     slopes_in_search: bool = True,
+    reuse_search: bool = False,
     **trainer_options: float,
 ) -> NhSearchResult:
     """The paper's Nh search on (X_train, y_train), judged on (X_val, y_val); see the module doc.
@@ -192,6 +196,11 @@ def nh_search(
     slope, averaged over the slopes; rows of NaN, cases outside the slopes' region, are left out).
     slopes_in_search=False: the search's networks train on the
     values alone (the Nh is chosen on them) and only the retrains on the slopes too.
+    reuse_search: where the optimum is an Nh the search trained, and the search's networks train
+    as a retrain would (the retrains' precision is the search's, and they learn the same slopes),
+    its networks at that Nh are the first members of the ensemble (their records and histories
+    marked `reused`) and only the rest of the `retrains` are trained (with their own seeds, by
+    member index); otherwise it changes nothing.
     """
     start = time.perf_counter()
     nh_start, nh_step, nh_max, repeats, retrains, block = (
@@ -245,6 +254,7 @@ def nh_search(
         dtype=str(dtype),
         retrain_dtype=str(retrain_dtype or dtype),
         max_fail=max_fail,
+        reuse_search=bool(reuse_search),
         **trainer_options,
     )
     if slopes is not None:
@@ -256,8 +266,25 @@ def nh_search(
     records: list[dict] = []
     histories: dict[tuple[str, int, int], np.ndarray] = {}
 
+    # per searched Nh: its tensor run, training result, slope errors and (batch index, repeat)s
+    search_runs: dict[int, tuple[BatchedNetwork, object, np.ndarray, list[tuple[int, int]]]] = {}
+    retrain_precision = retrain_dtype if retrain_dtype is not None else dtype
+    trains_like_retrain = retrain_precision == dtype and (slopes is None or slopes_in_search)
+
+    def keep(
+        net: BatchedNetwork, i: int, result: object, slope_error: np.ndarray, reused: bool
+    ) -> Network:
+        """Network i of a trained batch, finished as a kept member (with its slope error)."""
+        network = finish_network(net, i, result, algorithm, epochs, X_train, y_train, X_val, y_val)
+        if slopes is not None:
+            network.info["validation_slope_error"] = float(slope_error[i])
+            network.info["slope_weight"] = slopes.weight
+        if reused:
+            network.info["reused_from_search"] = True
+        return network
+
     def run(phase: str, keys: list[tuple[int, int]]) -> tuple[BatchedNetwork, list[Network]]:
-        precision = retrain_dtype if phase == "retrain" and retrain_dtype is not None else dtype
+        precision = retrain_precision if phase == "retrain" else dtype
         net = BatchedNetwork([h for h, _ in keys], k, x_scaling, y_scaling, precision)
         repeat_key = (lambda r: RETRAIN_KEY + r) if phase == "retrain" else (lambda r: r)
         net.initialize([seed_generator(seed, h, repeat_key(r)) for h, r in keys])
@@ -276,6 +303,9 @@ def nh_search(
         )
         xv = net.scaled_data(X_val)[0]
         slope_error = _slope_errors(net, xv, slopes, slopes_val)
+        if phase == "search":
+            for i, (h, r) in enumerate(keys):
+                search_runs.setdefault(h, (net, result, slope_error, []))[3].append((i, r))
         xt = net.scaled_data(X_train)[0]
         validation = _batch_metrics(net, net.theta, xv, y_val)
         train = _batch_metrics(net, net.theta, xt, y_train)
@@ -299,17 +329,32 @@ def nh_search(
                     "epochs_run": int(result.epochs_run[i]),
                     "stop_reason": result.stop_reason[i],
                     "val_slope_error": float(slope_error[i]),
+                    "reused": False,
                 }
             )
             if phase == "retrain":
-                network = finish_network(
-                    net, i, result, algorithm, epochs, X_train, y_train, X_val, y_val
-                )
-                if slopes is not None:
-                    network.info["validation_slope_error"] = float(slope_error[i])
-                    network.info["slope_weight"] = slopes.weight
-                networks.append(network)
+                networks.append(keep(net, i, result, slope_error, reused=False))
         return net, networks
+
+    def _reused(hidden: int, count: int) -> list[Network]:
+        """The search's networks at `hidden` (at most `count`) as the first retrained members:
+        each also recorded as a retrain (`reused`, wall time 0: trained once, in the search)."""
+        if hidden not in search_runs:
+            return []
+        net, result, slope_error, indices = search_runs[hidden]
+        members = []
+        for member, (i, repeat) in enumerate(indices[:count]):
+            found = next(
+                rec
+                for rec in records
+                if rec["phase"] == "search" and rec["hidden"] == hidden and rec["repeat"] == repeat
+            )
+            records.append(
+                found | {"phase": "retrain", "repeat": member, "reused": True, "wall_time_s": 0.0}
+            )
+            histories[("retrain", hidden, member)] = histories[("search", hidden, repeat)]
+            members.append(keep(net, i, result, slope_error, reused=True))
+        return members
 
     searched: list[int] = []
     means: list[float] = []
@@ -336,7 +381,9 @@ def nh_search(
         if stopped:
             break
     optimum, quad = quadratic_optimum(searched, means, (searched[0], searched[-1]))
-    _, ensemble = run("retrain", [(optimum, r) for r in range(retrains)])
+    ensemble = _reused(optimum, retrains) if reuse_search and trains_like_retrain else []
+    if len(ensemble) < retrains:
+        ensemble += run("retrain", [(optimum, r) for r in range(len(ensemble), retrains)])[1]
     if progress is not None:
         progress(
             "retrain",

@@ -31,7 +31,9 @@ unused as the rebuild's other outputs do; its champion):
 - `fourth-root-clean-best`: CDi ** (1/4) with the clean-cruise cases, the best of five retrains;
 - `fourth-root-clean`: the same, the champion the mean of the five (the profile itself);
 - `fourth-root-clean-nh24-40`: the profile with CDi's Nh searched over 24, 32, 40;
-- `log-clean`: log(CDi), otherwise the profile.
+- `log-clean`: log(CDi), otherwise the profile;
+- `fourth-root-clean-float32`: the profile with the retrains in float32 (its search ranks Nh in
+  float32 either way).
 
 `--seed-offset` adds to every search seed (a trial's spread from seed to seed). Torch gets the
 threads a rebuild's training step gets (`concurrency.share_cores`), so that `cruise` at offset 0
@@ -110,6 +112,7 @@ TRIALS: dict[str, dict[str, dict]] = {
         "fourth-root-clean": {},
         "fourth-root-clean-nh24-40": _cdi_search(nh_start=24, nh_max=40),
         "log-clean": {"output_transforms": {"CDi": "log"}},
+        "fourth-root-clean-float32": {"value_retrain_precision": {"CDi": "float32"}},
     },
 }
 """Per output, each trial's changes to the dynamic profile (`cruise` and `fourth-root-clean`: the

@@ -101,18 +101,45 @@ def test_a_value_search_for_a_structured_output_or_an_unknown_trainer_is_refused
         ValueSearch("lm", budget, epochs=0)
 
 
-def test_only_the_dynamic_profiles_structured_terms_retrain_in_float32():
-    """The paper's networks, and every value network, retrain in float64; the dynamic profile's
-    structured terms in float32; an unknown precision is refused by name."""
+def test_only_the_dynamic_profiles_structured_terms_and_drag_retrain_in_float32():
+    """The paper's networks retrain in float64; the dynamic profile's structured terms, CDi and
+    CDf in float32, its other value networks in float64; an unknown precision is refused by
+    name. Only the dynamic profile reuses its searches' networks, for those outputs alone."""
     for output in OUTPUT_SOURCES:
         assert PAPER_TRAINING_POLICY.retrain_precision(output) == "float64"
-        expected = "float32" if DYNAMIC_TRAINING_POLICY.structured(output) else "float64"
+        assert not PAPER_TRAINING_POLICY.reuses_search(output)
+        single = DYNAMIC_TRAINING_POLICY.structured(output) or output in ("CDi", "CDf")
+        expected = "float32" if single else "float64"
         assert DYNAMIC_TRAINING_POLICY.retrain_precision(output) == expected
+        assert DYNAMIC_TRAINING_POLICY.reuses_search(output) == single
     assert {"CY", "Cl", "Cn", "CL", "Cm"} <= {
         o for o in OUTPUT_SOURCES if DYNAMIC_TRAINING_POLICY.retrain_precision(o) == "float32"
     }
     with pytest.raises(ValueError, match="structured_retrain_precision 'float16'"):
         TrainingPolicy(structured_retrain_precision="float16")
+
+
+def test_value_retrain_precision_and_reuse_are_checked_by_name():
+    """A value output's retrain precision is the one named (float64 unnamed); an unknown
+    precision or output, or a structured output, is refused by name; reuse is per output."""
+    policy = TrainingPolicy(
+        structured_outputs=("CY",),
+        value_retrain_precision={"CDi": "float32"},
+        reuse_search_outputs=("CY",),
+    )
+    assert policy.retrain_precision("CDi") == "float32"
+    assert policy.retrain_precision("CDf") == "float64"
+    assert policy.reuses_search("CY") and not policy.reuses_search("CDi")
+    with pytest.raises(ValueError, match=r"value_retrain_precision \{'CDi': 'float16'\}"):
+        TrainingPolicy(value_retrain_precision={"CDi": "float16"})
+    with pytest.raises(
+        ValueError, match=r"value_retrain_precision names unknown outputs \['CDI'\]"
+    ):
+        TrainingPolicy(value_retrain_precision={"CDI": "float32"})
+    with pytest.raises(ValueError, match=r"names structured outputs \['CY'\]"):
+        TrainingPolicy(structured_outputs=("CY",), value_retrain_precision={"CY": "float32"})
+    with pytest.raises(ValueError, match=r"reuse_search_outputs names unknown outputs \['cy'\]"):
+        TrainingPolicy(reuse_search_outputs=("cy",))
 
 
 def test_only_the_dynamic_profile_adds_flight_region_cases_and_the_longitudinal_train_on_them():

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from vehicle_assets.metamodels.output_transforms import IDENTITY, OUTPUT_TRANSFORMS
-from vehicle_assets.metamodels.outputs import VALUES_AT_ZERO
+from vehicle_assets.metamodels.outputs import OUTPUT_SOURCES, VALUES_AT_ZERO
 from vehicle_assets.metamodels.trainers import TRAINING_ALGORITHMS
 
 ALGORITHM_BY_OUTPUT: Mapping[str, str] = MappingProxyType({"thrust": "br", "sfc": "br", "Cm": "lm"})
@@ -84,6 +84,8 @@ class TrainingPolicy:
     loss), at the cases inside `structured_base_slope_region`'s bounds where it names the output
     (e.g. the cruise flight region: the slopes where the phugoid is judged, the values alone at
     approach), at every case where it does not;
+    value_retrain_precision: value outputs whose retrains train in the named precision
+    ("float32" or "float64"; unnamed: float64; their search ranks Nh in float32 either way);
     structured_mean_outputs: structured outputs whose champion is the mean of their retrains
     (structured_search's champion "mean") instead of the best of them; value_mean_outputs: the
     same for value outputs (network.mean_network of the retrains of the chosen Nh);
@@ -101,7 +103,10 @@ class TrainingPolicy:
     Nh search and best retrain chosen on it, and read back through its inverse;
     blas_outputs: outputs trained by trainlm or trainbr whose Gram and solve go through numpy's
     BLAS and scipy's LAPACK in every precision (trainers.levenberg_marquardt's `blas`; the others:
-    in float64 only, trainers.BLAS_DTYPES).
+    in float64 only, trainers.BLAS_DTYPES);
+    reuse_search_outputs: outputs whose searches keep the networks they trained at the optimum Nh
+    as the first retrains, where those trained as a retrain would (nh_search's `reuse_search`:
+    the same precision and slopes), and train only the rest.
     """
 
     name: str = "paper"
@@ -119,6 +124,7 @@ class TrainingPolicy:
         default_factory=dict
     )
     structured_retrain_precision: str = "float64"
+    value_retrain_precision: Mapping[str, str] = field(default_factory=dict)
     structured_mean_outputs: tuple[str, ...] = ()
     value_mean_outputs: tuple[str, ...] = ()
     slope_weight_by_output: Mapping[str, float] = field(default_factory=dict)
@@ -130,6 +136,7 @@ class TrainingPolicy:
     clean_cruise_outputs: tuple[str, ...] = ()
     output_transforms: Mapping[str, str] = field(default_factory=dict)
     blas_outputs: tuple[str, ...] = ()
+    reuse_search_outputs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         weights = self.structured_base_slope_weight
@@ -164,6 +171,26 @@ class TrainingPolicy:
             raise ValueError(
                 f"structured_retrain_precision {self.structured_retrain_precision!r} is not one "
                 f"of {list(RETRAIN_PRECISIONS)}"
+            )
+        bad = {k: v for k, v in self.value_retrain_precision.items() if v not in RETRAIN_PRECISIONS}
+        if bad:
+            raise ValueError(
+                f"value_retrain_precision {bad}: each must be one of {list(RETRAIN_PRECISIONS)}"
+            )
+        for label, outputs in (
+            ("value_retrain_precision", self.value_retrain_precision),
+            ("reuse_search_outputs", self.reuse_search_outputs),
+        ):
+            unknown = sorted(set(outputs) - set(OUTPUT_SOURCES))
+            if unknown:
+                raise ValueError(
+                    f"{label} names unknown outputs {unknown}; known: {sorted(OUTPUT_SOURCES)}"
+                )
+        structured = sorted(set(self.value_retrain_precision) & set(self.structured_outputs))
+        if structured:
+            raise ValueError(
+                f"value_retrain_precision names structured outputs {structured}: their terms "
+                "retrain in structured_retrain_precision"
             )
         named = {self.default_algorithm, self.structured_algorithm}
         named |= {*self.algorithm_by_output.values(), *self.epoch_limit_by_algorithm}
@@ -215,10 +242,17 @@ class TrainingPolicy:
         blas_outputs."""
         return {"blas": True} if output in self.blas_outputs else {}
 
+    def reuses_search(self, output: str) -> bool:
+        """Whether `output`'s searches keep their networks at the optimum Nh as retrains."""
+        return output in self.reuse_search_outputs
+
     def retrain_precision(self, output: str) -> str:
         """The floating-point type ("float64" or "float32") `output`'s retrained networks train
-        in: a structured output's `structured_retrain_precision`, float64 for the others."""
-        return self.structured_retrain_precision if self.structured(output) else "float64"
+        in: a structured output's `structured_retrain_precision`, a value output's
+        `value_retrain_precision` where it names it, else float64."""
+        if self.structured(output):
+            return self.structured_retrain_precision
+        return self.value_retrain_precision.get(output, "float64")
 
     def structured(self, output: str) -> bool:
         """Whether `output` is trained as a structured metamodel."""
@@ -382,6 +416,8 @@ DYNAMIC_TRAINING_POLICY = TrainingPolicy(
     output_transforms={"CDi": "fourth_root"},
     value_mean_outputs=("CDi",),
     blas_outputs=("CY", "Cl", "Cn"),
+    value_retrain_precision={"CDi": "float32", "CDf": "float32"},
+    reuse_search_outputs=("CY", "Cl", "Cn", "CL", "Cm", "CDi", "CDf"),
 )
 """The default: the lateral coefficients as structured metamodels of their stability and control
 derivatives (the dutch roll, roll and spiral modes depend on those, not on the values), each
@@ -474,7 +510,27 @@ the same, the lateral validation R the same to 1e-5 (CY 0.99988, Cl 0.99996, Cn 
 dynamics goal missed: cruise dutch-roll frequency error p90 2.0 % (1.5 % before; goal 6 %), its
 damping 0.0043 (0.0045; goal 0.01), roll time constant 0.24 % (0.29 %; goal 5 %), dutch-roll
 Level agreement 0.967 (0.983; goal 0.95). The longitudinal outputs keep torch's float32 path: Cm's
-cruise phugoid goal holds on some draws of its training and not on others (trainers.BLAS_DTYPES)."""
+cruise phugoid goal holds on some draws of its training and not on others (trainers.BLAS_DTYPES).
+CDi's and CDf's retrains run in float32 too (`value_retrain_precision`). With CDi's five retrains,
+the longest training of a rebuild, in float32 its whole search took 100 s against 167 s (the
+paper-scale training set, one thread, benchmarks/training_trials.py `fourth-root-clean-float32`
+against `fourth-root-clean`);
+on search seeds offset by 0, 1 and 2 they gave validation R 0.99922, 0.99893 and 0.99889 (float64:
+0.99931, 0.99857, 0.99895) and a cruise trim throttle error p90 of 0.0143, 0.0174 and 0.0123
+(0.0131, 0.0167, 0.0122; goal 0.02), no goal missed at cruise or approach. CDf's three took 8.6 s
+against 13.0 s at a validation MAE 0.95x float64's (benchmarks/retrain_precision.py); sfc's and
+thrust's stay float64 (float32: 1.47x and 1.19x the MAE), and the masses' (about a second each to
+gain). Where a search's optimum is an Nh it trained, in the retrains' precision and slopes, that
+network is the first retrain and two more are trained (`reuse_search_outputs`; nh_search's
+`reuse_search`): the lateral terms chose Nh 24, the searched maximum, for 6 of 15 terms in a
+paper-scale rebuild, CL's base term Nh 40 and Cm's elevator and pitch-rate terms 24 (Cm's base
+term learns its slopes in its retrains only, so it retrains all three). In float32 a member's
+seed no longer makes it the same network: a batch of two and one of three part by rounding. Both
+together, in two paper-scale rebuilds on one host in one session (benchmarks/full_rebuild.py):
+933 s before, 897 s after, the networks' step time 1,250 s and 1,180 s (CDi's step 150 s and
+110 s), no goal missed at cruise or approach; CL's validation MAE went from 0.00477 to 0.00512
+(its base term's reused Nh-40 network took the place of the retrain that had been the best of
+three), CDi's from 0.00175 to 0.00181, the others' within 0.3 %."""
 
 TRAINING_PROFILES: Mapping[str, TrainingPolicy] = MappingProxyType(
     {"paper": PAPER_TRAINING_POLICY, "dynamic": DYNAMIC_TRAINING_POLICY}

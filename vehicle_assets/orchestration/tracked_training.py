@@ -410,6 +410,7 @@ def policy_search(
         "algorithm": policy.algorithm(output),
         "num_threads": torch.get_num_threads(),
         "retrain_dtype": getattr(torch, policy.retrain_precision(output)),
+        "reuse_search": policy.reuses_search(output),
         **policy.trainer_options(output),
     }
     budget = policy.search(output, scale) or scale

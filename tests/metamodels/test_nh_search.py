@@ -7,7 +7,11 @@ import pytest
 import torch
 
 from vehicle_assets.metamodels.nh_search import nh_search, quadratic_optimum
-from vehicle_assets.metamodels.trainers import TrainingDataError, TrainingDataWarning
+from vehicle_assets.metamodels.trainers import (
+    SlopeTargets,
+    TrainingDataError,
+    TrainingDataWarning,
+)
 
 
 def test_quadratic_optimum_recovers_vertex_of_synthetic_curve():
@@ -163,11 +167,26 @@ def test_reused_search_networks_are_the_first_retrains_and_the_rest_are_unchange
     assert reused.best is reused.ensemble[int(np.argmin(val))]
 
 
-def test_reuse_changes_nothing_where_the_search_trains_otherwise():
-    """Retrains in another precision than the search's: reuse_search trains every retrain, and
-    the result is the search without it."""
+def _dg(x):
+    """g's slope, dg/dx, of _g."""
+    return ((4 * x - 3) * (1 + x**2) - 2 * x * (x - 2) * (2 * x + 1)) / (1 + x**2) ** 2
+
+
+@pytest.mark.parametrize("otherwise", ["precision", "slopes"])
+def test_reuse_changes_nothing_where_the_search_trains_otherwise(otherwise):
+    """Retrains in another precision than the search's, or learning slopes that the search did
+    not (slopes_in_search=False): reuse_search trains every retrain, and the result is the search
+    without it."""
     x, y, xv, yv = _data(3)
     kw = dict(nh_start=2, nh_step=2, nh_max=4, repeats=1, epochs=20, retrains=2, seed=1)
+    if otherwise == "slopes":
+        kw |= dict(
+            dtype=torch.float64,
+            retrain_dtype=torch.float64,
+            algorithm="lm",
+            slopes=SlopeTargets((0,), _dg(x), 0.1),
+            slopes_in_search=False,
+        )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", TrainingDataWarning)
         plain = nh_search(x, y, xv, yv, **kw)

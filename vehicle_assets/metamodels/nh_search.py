@@ -266,7 +266,8 @@ def nh_search(
     records: list[dict] = []
     histories: dict[tuple[str, int, int], np.ndarray] = {}
 
-    # per searched Nh: its tensor run, training result, slope errors and (batch index, repeat)s
+    # per searched Nh: its tensor run, training result, slope errors and, per network, its batch
+    # index and the index of its record
     search_runs: dict[int, tuple[BatchedNetwork, object, np.ndarray, list[tuple[int, int]]]] = {}
     retrain_precision = retrain_dtype if retrain_dtype is not None else dtype
     trains_like_retrain = retrain_precision == dtype and (slopes is None or slopes_in_search)
@@ -303,9 +304,6 @@ def nh_search(
         )
         xv = net.scaled_data(X_val)[0]
         slope_error = _slope_errors(net, xv, slopes, slopes_val)
-        if phase == "search":
-            for i, (h, r) in enumerate(keys):
-                search_runs.setdefault(h, (net, result, slope_error, []))[3].append((i, r))
         xt = net.scaled_data(X_train)[0]
         validation = _batch_metrics(net, net.theta, xv, y_val)
         train = _batch_metrics(net, net.theta, xt, y_train)
@@ -332,6 +330,9 @@ def nh_search(
                     "reused": False,
                 }
             )
+            if phase == "search":
+                entry = search_runs.setdefault(h, (net, result, slope_error, []))
+                entry[3].append((i, len(records) - 1))
             if phase == "retrain":
                 networks.append(keep(net, i, result, slope_error, reused=False))
         return net, networks
@@ -343,16 +344,12 @@ def nh_search(
             return []
         net, result, slope_error, indices = search_runs[hidden]
         members = []
-        for member, (i, repeat) in enumerate(indices[:count]):
-            found = next(
-                rec
-                for rec in records
-                if rec["phase"] == "search" and rec["hidden"] == hidden and rec["repeat"] == repeat
-            )
+        for member, (i, record) in enumerate(indices[:count]):
+            found = records[record]
             records.append(
                 found | {"phase": "retrain", "repeat": member, "reused": True, "wall_time_s": 0.0}
             )
-            histories[("retrain", hidden, member)] = histories[("search", hidden, repeat)]
+            histories[("retrain", hidden, member)] = histories[("search", hidden, found["repeat"])]
             members.append(keep(net, i, result, slope_error, reused=True))
         return members
 

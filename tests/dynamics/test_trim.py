@@ -127,6 +127,43 @@ def test_batched_trim_equals_single_trims():
         assert batch.point(i).alpha_rad == pytest.approx(single.alpha_rad, abs=1e-10)
 
 
+def test_chord_steps_reach_newtons_trim_with_fewer_jacobians(monkeypatch):
+    """Reusing the last Jacobian once the residual is below CHORD_BELOW lands on the trim of
+    Newton throughout (controls 1e-10, residuals within the tolerance's 1e3 post-check) with fewer
+    Jacobians, in level flight and banked turns."""
+    import importlib
+
+    trim_module = importlib.import_module("vehicle_assets.dynamics.trim")
+    taken = []
+    jacobian = trim_module._jacobian
+
+    def counted(*args, **kwargs):
+        taken.append(1)
+        return jacobian(*args, **kwargs)
+
+    monkeypatch.setattr(trim_module, "_jacobian", counted)
+    vehicle = transport()
+    speeds = np.linspace(380.0, 600.0, 12)
+    for turn in ({}, {"bank_rad": np.radians(np.linspace(0.0, 40.0, 12))}):
+        counts, batches = [], []
+        for chord_below in (0.0, trim_module.CHORD_BELOW):
+            taken.clear()
+            batches.append(trim_batch(vehicle, speeds, 12_000.0, chord_below=chord_below, **turn))
+            counts.append(len(taken))
+        newton, chord = batches
+        assert all(r == "" for r in (*newton.reason, *chord.reason))
+        np.testing.assert_allclose(chord.controls, newton.controls, atol=1e-10)
+        np.testing.assert_allclose(chord.state, newton.state, atol=1e-8)
+        assert np.abs(chord.residuals).max() < 1e-9 * G_FPS2
+        assert counts[1] < counts[0], counts
+
+
+@pytest.mark.parametrize("value", [-1e-5, math.nan, math.inf])
+def test_chord_threshold_must_be_finite_and_not_negative(value):
+    with pytest.raises(ValueError, match="chord_below"):
+        trim_batch(transport(), 500.0, 10_000.0, chord_below=value)
+
+
 def test_symmetric_airplane_trims_with_zero_lateral_controls():
     """Wings-level trim of a symmetric airplane has beta = aileron = rudder = 0 exactly."""
     point = trim(transport(), 500.0, 20_000.0)

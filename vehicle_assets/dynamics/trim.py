@@ -5,7 +5,8 @@ p_dot = q_dot = r_dot = 0 for alpha, beta, elevator, aileron, rudder and throttl
 rudder come out zero for a symmetric airplane), theta from the flight-path angle. A coordinated
 turn (beta = 0) at a given bank angle solves for the turn rate instead of beta; at a given turn
 rate, for the bank angle. All cases are one vectorised Newton iteration (Levenberg-Marquardt damped)
-on stacked states with the Jacobian from torch autograd through the model.
+on stacked states with the Jacobian from torch autograd through the model, its last steps on the
+Jacobian before (chord steps, `CHORD_BELOW`).
 
 A condition that cannot be trimmed raises TrimError naming why (trim) or is flagged with its reason
 (trim_batch): beyond maximum lift, throttle above 1 or below 0, a control beyond its limits, an
@@ -37,6 +38,12 @@ from vehicle_assets.dynamics.eom import (
 from vehicle_assets.dynamics.inputs import case_array
 from vehicle_assets.dynamics.stacking import clear_model_failures, model_reasons, repeat_vehicle
 from vehicle_assets.units import G_FPS2
+
+CHORD_BELOW = 1e-5
+"""The scaled residual (accelerations in g, angular accelerations in rad/s^2) below which trim's
+Newton iteration reuses its last Jacobian. A Jacobian costs about seven residuals (autograd) or
+twelve (central differences); from 1e-5 a chord step on a Jacobian taken one Newton step before
+cuts the residual by about 1e-3, so the last Newton step or two become chord steps."""
 
 
 class TrimError(ValueError):
@@ -246,10 +253,15 @@ def trim_batch(
     turn_rate_radps: Any = None,
     max_iterations: int = 40,
     tolerance: float = 1e-12,
+    chord_below: float = CHORD_BELOW,
 ) -> TrimBatch:
     """Trim n cases at once (n from the vehicle's batch and the condition arrays).
 
     Wings-level flight by default; a coordinated turn when bank_rad or turn_rate_radps is given.
+    Newton's method on the scaled residual; once every unfinished case's residual is below
+    `chord_below` and the last step cut it tenfold, the last Jacobian is reused (a chord step:
+    a residual's cost, not a Jacobian's) until a step stops cutting it tenfold (0: Newton
+    throughout).
     Returns a TrimBatch whose `reason` says, per case, why it failed ('' when trimmed).
     """
     if bank_rad is not None and turn_rate_radps is not None:
@@ -315,22 +327,34 @@ def trim_batch(
         def stacked(zz: torch.Tensor) -> torch.Tensor:
             return residual(zz, stacked_vehicle, 2 * z.shape[1])
 
+    if not (math.isfinite(chord_below) and chord_below >= 0.0):
+        raise ValueError(f"chord_below = {chord_below!r} must be finite and >= 0")
     iterations = 0
     done = skip.clone()
+    jac, r, last_norm = None, None, None
     for iterations in range(1, max_iterations + 1):  # noqa: B007 (the count is reported)
-        with torch.no_grad():
-            r = residual(z)
+        if r is None:
+            with torch.no_grad():
+                r = residual(z)
         norm = r.abs().amax(-1)
         done = done | (norm < tolerance) | ~torch.isfinite(norm)
         if bool(done.all()):
             break
-        jac = _jacobian(vehicle, residual, z, stacked)
+        active = ~done
+        chord = (
+            jac is not None
+            and bool((norm[active] < chord_below).all())
+            and bool((norm[active] <= 0.1 * last_norm[active]).all())
+        )
+        if not chord:
+            jac = _jacobian(vehicle, residual, z, stacked)
         jt = jac.transpose(1, 2)
         jtj = jt @ jac
         mu = 1e-14 * torch.diagonal(jtj, dim1=1, dim2=2).amax(-1).clamp_min(1e-30)
         step = torch.linalg.solve(
             jtj + mu[:, None, None] * torch.eye(6, dtype=DTYPE), -(jt @ r.unsqueeze(-1))
         ).squeeze(-1)
+        last_norm, r = norm, None
         limit = torch.as_tensor([0.1, 0.1, 0.1, 0.1, 0.1, 0.5], dtype=DTYPE)
         scale = torch.clamp((step.abs() / limit).amax(-1), min=1.0)
         step = step / scale.unsqueeze(-1)

@@ -271,6 +271,32 @@ def test_the_written_report_renders_without_its_folder(report, tmp_path):
             assert line.count("|") - 2 <= 6, line
 
 
+def test_writing_the_report_again_draws_no_figure_again(report, tmp_path, monkeypatch):
+    """A second write (as the asset's, with MLflow links) saves the PNGs the first one drew,
+    byte for byte, without drawing a figure again: each figure is drawn once."""
+    import dataclasses
+
+    from matplotlib.figure import Figure
+
+    from vehicle_assets.uncertainty.report import write_report
+
+    fresh = dataclasses.replace(report, figure_pngs={})
+    drawn = []
+    savefig = Figure.savefig
+    monkeypatch.setattr(
+        Figure, "savefig", lambda fig, *a, **k: drawn.append(fig) or savefig(fig, *a, **k)
+    )
+    first = write_report(fresh, tmp_path / "first")
+    second = write_report(
+        fresh, tmp_path / "second", figure_links={n: f"{n}.png" for n in fresh.figures}
+    )
+    assert sorted(map(id, drawn)) == sorted(map(id, fresh.figures.values()))
+    for name in fresh.figures:
+        key = f"figure_{name}"
+        assert second[key].read_bytes() == first[key].read_bytes()
+        assert second[key].read_bytes().startswith(b"\x89PNG")
+
+
 def test_many_distinct_reasons_are_listed_up_to_twelve(report):
     """A reason that quotes its sample's numbers is one per sample: the page lists the twelve
     most frequent and counts the rest, so it stays short."""

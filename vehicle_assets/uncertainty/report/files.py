@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from vehicle_assets.uncertainty.report.figures import figure_png, png_data_uri
+from vehicle_assets.uncertainty.report.figures import png_data_uri
 from vehicle_assets.uncertainty.report.html import render_html
 from vehicle_assets.uncertainty.report.markdown import render_markdown
 from vehicle_assets.uncertainty.report.result import HQReport
@@ -51,9 +51,9 @@ def write_report(
         files["level_probabilities_uncalibrated"] = folder / "level_probabilities_uncalibrated.csv"
         report.level_probabilities_mc_uncalibrated.to_csv(files["level_probabilities_uncalibrated"])
     inline = {}
-    for name, fig in report.figures.items():
+    for name in report.figures:
         path = folder / f"{name}.png"
-        png = figure_png(fig)
+        png = report.figure_png(name)
         path.write_bytes(png)
         files[f"figure_{name}"] = path
         inline[name] = png_data_uri(png)

@@ -33,6 +33,17 @@ class HQReport:
     level_probabilities_mc_uncalibrated: pd.DataFrame | None = None
     files: dict[str, Path] = field(default_factory=dict)
     figures: dict[str, Any] = field(default_factory=dict)
+    figure_pngs: dict[str, bytes] = field(default_factory=dict, repr=False)
+    """Each figure's PNG once drawn (figures.figure_png: about 1.6 s a figure at paper scale),
+    so that writing the report again, as with other figure links, does not draw it again."""
+
+    def figure_png(self, name: str) -> bytes:
+        """The PNG of figure `name`, drawn the first time it is asked for."""
+        if name not in self.figure_pngs:
+            from vehicle_assets.uncertainty.report.figures import figure_png
+
+            self.figure_pngs[name] = figure_png(self.figures[name])
+        return self.figure_pngs[name]
 
     @property
     def converged(self) -> bool:

@@ -1,7 +1,14 @@
 """Asset checks read the run's own `scale` resource, never the environment."""
 
 import pytest
-from dagster import InMemoryIOManager, asset, materialize
+from dagster import (
+    AssetCheckKey,
+    AssetKey,
+    AssetSelection,
+    InMemoryIOManager,
+    asset,
+    materialize,
+)
 
 from vehicle_assets.orchestration import checks
 from vehicle_assets.orchestration.resources import ScaleResource
@@ -25,7 +32,7 @@ def _r_floor_evaluation(monkeypatch: pytest.MonkeyPatch, run_profile: str, env: 
     else:
         monkeypatch.setenv(SCALE_ENV, env)
     result = materialize(
-        [stand_in_network, *checks._network_checks("CL")],
+        [stand_in_network, checks._network_checks("CL")],
         resources={"scale": ScaleResource(), "io_manager": InMemoryIOManager()},
         run_config={"resources": {"scale": {"config": {"profile_name": run_profile}}}},
     )
@@ -54,3 +61,31 @@ def test_the_resource_wins_over_the_environment(monkeypatch):
     assert metadata["scale"] == "paper"
     assert metadata["floor"] == profile("paper").aero_r_floor == 0.999
     assert not evaluation.passed
+
+
+def _check_evaluations(selection=None) -> dict:
+    result = materialize(
+        [stand_in_network, checks._network_checks("CL")],
+        resources={"scale": ScaleResource(), "io_manager": InMemoryIOManager()},
+        run_config={"resources": {"scale": {"config": {"profile_name": "paper"}}}},
+        selection=selection,
+    )
+    return {
+        e.event_specific_data.check_name: e
+        for e in result.all_events
+        if e.event_type_value == "ASSET_CHECK_EVALUATION"
+    }
+
+
+def test_a_networks_two_checks_run_in_one_step_and_either_alone():
+    """One step evaluates both (R 0.9 below paper's floor fails, MAE half the surface's passes);
+    a run that selects one check evaluates that one only."""
+    found = _check_evaluations()
+    assert set(found) == {checks.R_FLOOR_CHECK, checks.BEATS_RSE_CHECK}
+    assert {e.step_key for e in found.values()} == {"network_CL_checks"}
+    assert not found[checks.R_FLOOR_CHECK].event_specific_data.passed
+    assert found[checks.BEATS_RSE_CHECK].event_specific_data.passed
+    alone = AssetSelection.assets("network_CL").without_checks() | AssetSelection.checks(
+        AssetCheckKey(AssetKey("network_CL"), checks.BEATS_RSE_CHECK)
+    )
+    assert set(_check_evaluations(alone)) == {checks.BEATS_RSE_CHECK}

@@ -1,8 +1,19 @@
 """Asset checks: failed-case fractions, the deck's envelope, network quality, trim found, the
 network-backed model against the physics-backed one."""
 
+from collections.abc import Iterator
+
 import pandas as pd
-from dagster import AssetCheckResult, AssetChecksDefinition, AssetCheckSeverity, asset_check
+from dagster import (
+    AssetCheckExecutionContext,
+    AssetCheckResult,
+    AssetChecksDefinition,
+    AssetCheckSeverity,
+    AssetCheckSpec,
+    AssetIn,
+    asset_check,
+    multi_asset_check,
+)
 
 from vehicle_assets import design_space
 from vehicle_assets.metamodels.outputs import AERO_OUTPUTS, OUTPUTS
@@ -73,46 +84,69 @@ def engine_deck_covers_envelope(
 RUN_CHECKS = [_failed_fraction_check(name) for name in RUN_ASSETS]
 
 
-def _network_checks(output: str) -> list[AssetChecksDefinition]:
-    @asset_check(
-        op_tags=CHECK_TAGS,
-        asset=f"network_{output}",
-        name="validation_r_above_floor",
-        description=f"The {output} network's validation R reaches the scale profile's floor "
-        "(paper scale: 0.999 for the aerodynamic coefficients, 0.99 for the others).",
-    )
-    def r_floor(summary: dict, scale: ScaleResource) -> AssetCheckResult:
-        """Against the floors of the run's own scale profile (its `scale` resource)."""
-        profile = scale.profile()
-        floor = profile.aero_r_floor if output in AERO_OUTPUTS else profile.other_r_floor
-        value = summary["validation_r"]
-        return AssetCheckResult(
-            passed=bool(value is not None and value >= floor),
-            metadata={"validation_r": value, "floor": floor, "scale": profile.name},
-        )
+R_FLOOR_CHECK = "validation_r_above_floor"
+BEATS_RSE_CHECK = "better_than_response_surface"
 
-    @asset_check(
-        op_tags=CHECK_TAGS,
-        asset=f"network_{output}",
-        name="better_than_response_surface",
-        description=f"The {output} network's validation MAE is at most the response surface's.",
-    )
-    def beats_rse(summary: dict) -> AssetCheckResult:
-        return AssetCheckResult(
-            passed=bool(summary["validation_mae"] <= summary["rse_validation_mae"]),
-            metadata={
-                "network_validation_mae": summary["validation_mae"],
-                "rse_validation_mae": summary["rse_validation_mae"],
-                "ratio_rse_to_network": summary["rse_to_network_mae_ratio"],
-            },
-            severity=AssetCheckSeverity.WARN,
-        )
 
-    return [r_floor, beats_rse]
+def _network_checks(output: str) -> AssetChecksDefinition:
+    """The network's two checks, run by one step (`network_<output>_checks`) that loads the
+    network's summary once; either can be run alone."""
+    asset = f"network_{output}"
+
+    @multi_asset_check(
+        name=f"{asset}_checks",
+        op_tags=CHECK_TAGS,
+        can_subset=True,
+        ins={"summary": AssetIn(asset)},
+        specs=[
+            AssetCheckSpec(
+                R_FLOOR_CHECK,
+                asset=asset,
+                description=f"The {output} network's validation R reaches the scale profile's "
+                "floor (paper scale: 0.999 for the aerodynamic coefficients, 0.99 for the "
+                "others).",
+            ),
+            AssetCheckSpec(
+                BEATS_RSE_CHECK,
+                asset=asset,
+                description=f"The {output} network's validation MAE is at most the response "
+                "surface's.",
+            ),
+        ],
+    )
+    def checks(
+        context: AssetCheckExecutionContext, summary: dict, scale: ScaleResource
+    ) -> Iterator[AssetCheckResult]:
+        """R against the floors of the run's own scale profile (its `scale` resource)."""
+        selected = {key.name for key in context.selected_asset_check_keys}
+        if R_FLOOR_CHECK in selected:
+            profile = scale.profile()
+            floor = profile.aero_r_floor if output in AERO_OUTPUTS else profile.other_r_floor
+            value = summary["validation_r"]
+            yield AssetCheckResult(
+                asset_key=asset,
+                check_name=R_FLOOR_CHECK,
+                passed=bool(value is not None and value >= floor),
+                metadata={"validation_r": value, "floor": floor, "scale": profile.name},
+            )
+        if BEATS_RSE_CHECK in selected:
+            yield AssetCheckResult(
+                asset_key=asset,
+                check_name=BEATS_RSE_CHECK,
+                passed=bool(summary["validation_mae"] <= summary["rse_validation_mae"]),
+                metadata={
+                    "network_validation_mae": summary["validation_mae"],
+                    "rse_validation_mae": summary["rse_validation_mae"],
+                    "ratio_rse_to_network": summary["rse_to_network_mae_ratio"],
+                },
+                severity=AssetCheckSeverity.WARN,
+            )
+
+    return checks
 
 
 def network_checks() -> list[AssetChecksDefinition]:
-    return [check for output in OUTPUTS for check in _network_checks(output)]
+    return [_network_checks(output) for output in OUTPUTS]
 
 
 VALIDATION_ASSET = "dynamic_model_validation"

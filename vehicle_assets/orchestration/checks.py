@@ -117,7 +117,8 @@ def _network_checks(output: str) -> AssetChecksDefinition:
     def checks(
         context: AssetCheckExecutionContext, summary: dict, scale: ScaleResource
     ) -> Iterator[AssetCheckResult]:
-        """R against the floors of the run's own scale profile (its `scale` resource)."""
+        """The selected checks of the network's summary: R against the floors of the run's own
+        scale profile (its `scale` resource), MAE against the response surface's."""
         selected = {key.name for key in context.selected_asset_check_keys}
         if R_FLOOR_CHECK in selected:
             profile = scale.profile()

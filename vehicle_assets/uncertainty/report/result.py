@@ -34,8 +34,8 @@ class HQReport:
     files: dict[str, Path] = field(default_factory=dict)
     figures: dict[str, Any] = field(default_factory=dict)
     figure_pngs: dict[str, bytes] = field(default_factory=dict, repr=False)
-    """Each figure's PNG once drawn (figures.figure_png: about 1.6 s a figure at paper scale),
-    so that writing the report again, as with other figure links, does not draw it again."""
+    """Each figure's PNG once drawn (figures.figure_png: up to 1.3 s a figure at paper scale), so
+    that writing the report again, as the asset does with MLflow links, does not draw it again."""
 
     def figure_png(self, name: str) -> bytes:
         """The PNG of figure `name`, drawn the first time it is asked for."""

@@ -120,7 +120,8 @@ def main() -> None:
         np.nanmax(np.abs(numbers["chord"] - numbers["newton"]))
     )
     if args.tail_sizing:
-        profile = PROFILES[state.scale_name(home)]
+        scale = state.scale_name(home)  # 'custom' (a config's own sample sizes): paper's budgets
+        profile = PROFILES.get(scale, PROFILES["paper"])
         runs: dict[str, list[float]] = {m: [] for m in METHODS}
         answers = {}
         for _ in range(args.repeats):
@@ -143,7 +144,8 @@ def main() -> None:
                     }
                     runs[method].append(round(time.perf_counter() - start, 2))
         result["tail_sizing"] = {
-            "scale": profile.name,
+            "scale": scale,
+            "budgets_of": profile.name,
             "wall_s": runs,
             "median_ratio": round(float(np.median(runs["chord"]) / np.median(runs["newton"])), 3),
             "answers_agree": answers["chord"] == answers["newton"],

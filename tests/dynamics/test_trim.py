@@ -129,8 +129,8 @@ def test_batched_trim_equals_single_trims():
 
 def test_chord_steps_reach_newtons_trim_with_fewer_jacobians(monkeypatch):
     """Reusing the last Jacobian once the residual is below CHORD_BELOW lands on the trim of
-    Newton throughout (controls 1e-10, residuals within the tolerance's 1e3 post-check) with fewer
-    Jacobians, in level flight and banked turns."""
+    Newton throughout (controls 1e-10, states 1e-8, residual accelerations below 1e-9 g) with
+    fewer Jacobians, in level flight and banked turns."""
     import importlib
 
     trim_module = importlib.import_module("vehicle_assets.dynamics.trim")

@@ -266,6 +266,8 @@ def trim_batch(
     """
     if bank_rad is not None and turn_rate_radps is not None:
         raise ValueError("give bank_rad or turn_rate_radps, not both")
+    if not (math.isfinite(chord_below) and chord_below >= 0.0):
+        raise ValueError(f"chord_below = {chord_below!r} must be finite and >= 0")
     kind = (
         "level"
         if bank_rad is None and turn_rate_radps is None
@@ -327,15 +329,12 @@ def trim_batch(
         def stacked(zz: torch.Tensor) -> torch.Tensor:
             return residual(zz, stacked_vehicle, 2 * z.shape[1])
 
-    if not (math.isfinite(chord_below) and chord_below >= 0.0):
-        raise ValueError(f"chord_below = {chord_below!r} must be finite and >= 0")
     iterations = 0
     done = skip.clone()
-    jac, r, last_norm = None, None, None
+    jac, last_norm = None, None
     for iterations in range(1, max_iterations + 1):  # noqa: B007 (the count is reported)
-        if r is None:
-            with torch.no_grad():
-                r = residual(z)
+        with torch.no_grad():
+            r = residual(z)
         norm = r.abs().amax(-1)
         done = done | (norm < tolerance) | ~torch.isfinite(norm)
         if bool(done.all()):
@@ -354,7 +353,7 @@ def trim_batch(
         step = torch.linalg.solve(
             jtj + mu[:, None, None] * torch.eye(6, dtype=DTYPE), -(jt @ r.unsqueeze(-1))
         ).squeeze(-1)
-        last_norm, r = norm, None
+        last_norm = norm
         limit = torch.as_tensor([0.1, 0.1, 0.1, 0.1, 0.1, 0.5], dtype=DTYPE)
         scale = torch.clamp((step.abs() / limit).amax(-1), min=1.0)
         step = step / scale.unsqueeze(-1)

@@ -283,6 +283,25 @@ def test_gram_is_the_exactly_symmetric_jacobian_product(backend, dtype):
 
 
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_gradient_is_each_rows_jacobian_transpose_times_its_errors(dtype):
+    """_gradient, trainlm's J'e, equals each row's J[b]' e[b] (computed alone, in float64) to
+    the dtype's rounding, for a batch of one and of several, and leaves every row's own product
+    to that row: a row's gradient does not change when the batch around it does."""
+    from vehicle_assets.metamodels import trainers
+
+    gen = torch.Generator().manual_seed(6)
+    J = torch.randn(4, 700, 53, dtype=torch.float64, generator=gen)
+    e = torch.randn(4, 700, dtype=torch.float64, generator=gen)
+    reference = torch.stack([J[b].T @ e[b] for b in range(4)])
+    got = trainers._gradient(J.to(dtype), e.to(dtype))
+    tol = 1e-5 if dtype == torch.float32 else 1e-12
+    assert got.dtype == dtype and got.shape == (4, 53)
+    assert float((got.double() - reference).abs().max() / reference.abs().max()) < tol
+    alone = trainers._gradient(J[2:3].to(dtype), e[2:3].to(dtype))
+    assert torch.equal(alone[0], got[2])
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
 @pytest.mark.parametrize("backend", ["_cholesky_solve", "_lapack_solve", "_torch_solve"])
 def test_cholesky_solve_solves_and_flags_a_matrix_that_is_not_positive_definite(backend, dtype):
     """_cholesky_solve (LAPACK's potrf/potrs, _lapack_solve, in float64; torch's Cholesky,
@@ -322,6 +341,25 @@ def test_torch_threads_limits_numpy_blas_and_restores_it():
         assert set(counts().values()) == {1}
         assert torch.get_num_threads() == 1
     assert counts() == before
+
+
+def test_torch_threads_limits_scipys_blas_in_a_process_that_had_not_loaded_it():
+    """In a fresh interpreter that has not imported scipy.linalg, torch_threads(1) still runs
+    scipy's BLAS (loaded by trainlm's first LAPACK solve inside the block) on one thread: a
+    training step's first training, and a notebook's, run like every later one."""
+    import subprocess
+    import sys
+
+    code = (
+        "from threadpoolctl import threadpool_info\n"
+        "from vehicle_assets.metamodels.trainers import torch_threads\n"
+        "with torch_threads(1):\n"
+        "    from scipy.linalg import lapack\n"
+        "    blas = [i for i in threadpool_info() if i['user_api'] == 'blas']\n"
+        "    print(sorted({i['num_threads'] for i in blas}))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[1]"
 
 
 @pytest.mark.parametrize("blas", [True, False, None])

@@ -387,6 +387,14 @@ def _blas_gram(J: torch.Tensor) -> torch.Tensor:
     return G
 
 
+def _gradient(J: torch.Tensor, e: torch.Tensor) -> torch.Tensor:
+    """J'e (B, P) of a batch of Jacobians (B, n, P) and errors (B, n), one matrix-vector product
+    per row: the same sums as torch.bmm(J.transpose(1, 2), e[:, :, None]), bitwise, which takes a
+    slow path for more than one row (n 3000, P 457, three rows, one thread: 21-31 ms in float32
+    and 39-60 ms in float64, against 2.5 and 3.5 ms row by row)."""
+    return torch.stack([torch.mv(J[b].T, e[b]) for b in range(J.shape[0])])
+
+
 def _torch_gram(J: torch.Tensor, blocks: int = 4) -> torch.Tensor:
     """`_gram` by torch.bmm over the block upper triangle (column blocks i <= j), mirrored (each
     diagonal block is a full product's, so symmetric to rounding only): about 5/8 of a full
@@ -461,7 +469,7 @@ def levenberg_marquardt(
             break
         e, J = errors_jacobian(x)
         jj = _gram(J, blas)
-        je = torch.bmm(J.transpose(1, 2), e[:, :, None])[:, :, 0]
+        je = _gradient(J, e)
         grad_norm = je.norm(dim=1)
         rec.stop(grad_norm < min_grad, epoch, "Minimum gradient reached.")
         if bayesian:
@@ -729,11 +737,15 @@ def torch_threads(n: int | None) -> Iterator[None]:
     (trainlm's float64 Gram and solve, `_gram`, `_cholesky_solve`) (None: leave both alone).
 
     One thread is the robust choice on a shared CPU: with two, a preempted thread stalls every
-    small batched product (measured: bursts 10x slower under load).
+    small batched product (measured: bursts 10x slower under load). scipy's LAPACK is loaded
+    first: threadpoolctl limits only the libraries already loaded, and scipy's BLAS, loaded by
+    the first `_lapack_solve` inside the block, ran that whole training on two threads (and
+    its solves rounded otherwise than every later training's in the process).
     """
     if n is None:
         yield
         return
+    from scipy.linalg import lapack  # noqa: F401  (loads scipy's BLAS, so that it is limited)
     from threadpoolctl import threadpool_limits
 
     previous = torch.get_num_threads()

@@ -299,6 +299,7 @@ def test_gradient_is_each_rows_jacobian_transpose_times_its_errors(dtype):
     assert float((got.double() - reference).abs().max() / reference.abs().max()) < tol
     alone = trainers._gradient(J[2:3].to(dtype), e[2:3].to(dtype))
     assert torch.equal(alone[0], got[2])
+    assert trainers._gradient(J[:0].to(dtype), e[:0].to(dtype)).shape == (0, 53)
 
 
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])

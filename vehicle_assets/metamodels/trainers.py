@@ -389,9 +389,12 @@ def _blas_gram(J: torch.Tensor) -> torch.Tensor:
 
 def _gradient(J: torch.Tensor, e: torch.Tensor) -> torch.Tensor:
     """J'e (B, P) of a batch of Jacobians (B, n, P) and errors (B, n), one matrix-vector product
-    per row: the same sums as torch.bmm(J.transpose(1, 2), e[:, :, None]), bitwise, which takes a
-    slow path for more than one row (n 3000, P 457, three rows, one thread: 21-31 ms in float32
-    and 39-60 ms in float64, against 2.5 and 3.5 ms row by row)."""
+    per row. torch.bmm(J.transpose(1, 2), e[:, :, None]) forms the same sums (bit for bit on this
+    project's host, torch 2.13) but takes a slow path for more than one row: n 3000, P 457, three
+    rows, one thread, 21-31 ms in float32 and 39-60 ms in float64, against 2.5 and 3.5 ms row by
+    row."""
+    if J.shape[0] == 0:
+        return J.new_empty((0, J.shape[2]))
     return torch.stack([torch.mv(J[b].T, e[b]) for b in range(J.shape[0])])
 
 

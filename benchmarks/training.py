@@ -1,6 +1,6 @@
 """Training speed of the metamodels against the paper and scikit-learn; prints JSON.
 
-    /work/venv/bin/python benchmarks/training.py [--repeats 3] [--skip-search] [--skip-sklearn]
+    PYTHONPATH=. python benchmarks/training.py [--repeats 3] [--skip-search] [--skip-sklearn]
         [--only-equal-error]
 
 1. One Nh = 20 network, 3,000 samples, 3,000 SCG epochs (the paper: about 15 minutes on a 1 GHz

@@ -1,6 +1,6 @@
 """Search budgets for the value-only networks at paper scale, against the paper's champions.
 
-    PYTHONPATH=. python benchmarks/training_budget.py [--home /work/states/paper2]
+    PYTHONPATH=. python benchmarks/training_budget.py [--home <a finished paper-scale rebuild>]
         [--outputs sfc thrust ...] [--candidates lm_8_24 scg_8_24 ...] [--paper-reference Ixx]
 
 For every output and every candidate budget (trainer, epochs, Nh grid, repeats, retrains,
@@ -46,6 +46,7 @@ from vehicle_assets.metamodels.training_policy import (  # noqa: E402
     PAPER_TRAINING_POLICY,
     TrainingPolicy,
 )
+from vehicle_assets.orchestration.home import state_home  # noqa: E402
 from vehicle_assets.orchestration.scale import profile  # noqa: E402
 
 VALUE_OUTPUTS = (
@@ -210,7 +211,13 @@ def choose(results: dict[str, dict]) -> str | None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--home", type=Path, default=Path("/work/states/paper2"))
+    parser.add_argument(
+        "--home",
+        type=Path,
+        default=None,
+        help="a finished paper-scale rebuild's state folder (default: the state home, "
+        "$VEHICLE_ASSETS_HOME or ./.vehicle_assets)",
+    )
     parser.add_argument("--outputs", nargs="+", default=list(VALUE_OUTPUTS))
     parser.add_argument("--candidates", nargs="+", default=None)
     parser.add_argument(
@@ -221,6 +228,7 @@ def main() -> None:
     )
     parser.add_argument("--from-json", type=Path, default=None, help="reapply the rule only")
     args = parser.parse_args()
+    args.home = args.home or state_home()
     if args.from_json is not None:
         report = json.loads(args.from_json.read_text())
         for entry in report["outputs"].values():

@@ -184,7 +184,14 @@ def analyse(home: Path, reference: Path | None) -> dict:
     )
     out["nh_search_runs"] = _searches(home)
     out["mlflow_runs_running"] = sum(len(v) for v in _searches(home, "RUNNING").values())
-    out["champions_loaded"] = sum(registry.load_champion(o) is not None for o in OUTPUTS)
+    failed = {}
+    for output in OUTPUTS:
+        try:
+            registry.load_champion(output)
+        except Exception as error:  # reported, not raised: the other outputs are still counted
+            failed[output] = f"{type(error).__name__}: {error}"
+    out["champions_loaded"] = len(OUTPUTS) - len(failed)
+    out["champions_failed"] = failed
     data = home / "data"
     out["temporary_files_left"] = [str(p) for p in data.rglob("*.tmp")]
     out["checkpoints_left"] = [str(p) for p in (data / "_checkpoints").rglob("*.parquet")]

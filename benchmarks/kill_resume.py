@@ -136,7 +136,7 @@ def analyse(home: Path, reference: Path | None) -> dict:
     from dagster import DagsterEventType, DagsterInstance
 
     from vehicle_assets.metamodels.outputs import OUTPUTS
-    from vehicle_assets.orchestration import registry
+    from vehicle_assets.orchestration import recovery, registry
 
     out: dict = {"runs": []}
     succeeded_before: dict[str, float] = {}
@@ -154,15 +154,6 @@ def analyse(home: Path, reference: Path | None) -> dict:
                     started[entry.step_key] = entry.timestamp
                 else:
                     succeeded[entry.step_key] = entry.timestamp - started[entry.step_key]
-            reused = {}
-            materializations = instance.get_records_for_run(
-                run.run_id, of_type=DagsterEventType.ASSET_MATERIALIZATION
-            ).records
-            for record in materializations:
-                event = record.event_log_entry.dagster_event.event_specific_data.materialization
-                if "resumed_chunks" in event.metadata:
-                    count = event.metadata["resumed_chunks"].value
-                    reused[event.asset_key.to_user_string()] = count
             out["runs"].append(
                 {
                     "run_id": run.run_id,
@@ -174,7 +165,9 @@ def analyse(home: Path, reference: Path | None) -> dict:
                     "networks_succeeded": sorted(
                         k for k in succeeded if k.startswith("network_") and "_checks" not in k
                     ),
-                    "chunks_reused": dict(sorted(reused.items())),
+                    "chunks_reused": dict(
+                        sorted(recovery.reused_chunks(instance, run.run_id).items())
+                    ),
                     "step_time_succeeded_s": round(sum(succeeded.values()), 1),
                 }
             )

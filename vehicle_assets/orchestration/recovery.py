@@ -207,6 +207,20 @@ def executed_steps(instance: DagsterInstance, run_id: str) -> Sequence[str]:
     return [r.event_log_entry.step_key for r in records if r.event_log_entry.step_key]
 
 
+def reused_chunks(instance: DagsterInstance, run_id: str) -> dict[str, int]:
+    """The finished chunks each disciplinary run of run `run_id` reused (its materialisation's
+    `resumed_chunks`), by asset name."""
+    reused = {}
+    for record in instance.get_records_for_run(
+        run_id, of_type=DagsterEventType.ASSET_MATERIALIZATION
+    ).records:
+        materialization = record.event_log_entry.dagster_event.event_specific_data.materialization
+        if "resumed_chunks" in materialization.metadata:
+            name = materialization.asset_key.to_user_string()
+            reused[name] = materialization.metadata["resumed_chunks"].value
+    return reused
+
+
 def resume_summary(instance: DagsterInstance, parent_id: str, resumed_id: str) -> str:
     """What a resume redid and reused: the parent's succeeded steps not executed again, the steps
     the resumed run executed, and the finished chunks its disciplinary runs reused."""
@@ -217,14 +231,7 @@ def resume_summary(instance: DagsterInstance, parent_id: str, resumed_id: str) -
         ).records
     }
     executed = executed_steps(instance, resumed_id)
-    reused = {}
-    for record in instance.get_records_for_run(
-        resumed_id, of_type=DagsterEventType.ASSET_MATERIALIZATION
-    ).records:
-        materialization = record.event_log_entry.dagster_event.event_specific_data.materialization
-        if "resumed_chunks" in materialization.metadata:
-            name = materialization.asset_key.to_user_string()
-            reused[name] = materialization.metadata["resumed_chunks"].value
+    reused = reused_chunks(instance, resumed_id)
     redone = sorted(succeeded & set(executed))
     chunks = ", ".join(f"{name} {count}" for name, count in sorted(reused.items())) or "none"
     return (
